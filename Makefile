@@ -1,0 +1,33 @@
+# Quick start: `make reproduce` and `make test` (each creates .venv when missing).
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.ftsc-installed
+TSTAMP := $(VENV)/.ftsc-test-installed
+
+.PHONY: reproduce test bench clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+
+$(STAMP): pyproject.toml | $(PY)
+	$(PY) -m pip install -q -e .
+	touch $@
+
+$(TSTAMP): pyproject.toml | $(PY)
+	$(PY) -m pip install -q -e '.[test]'
+	touch $(STAMP) $@
+
+reproduce: $(STAMP)
+	$(VENV)/bin/ftsc reproduce --out results/paper
+
+test: $(TSTAMP)
+	$(PY) -m pytest -q
+
+bench: $(TSTAMP)
+	$(PY) -m pip install -q -e '.[test,bench]'
+	$(PY) benchmarks/run.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,276 @@
+"""Settling-time bounds of [1]: the Beta-function least upper bound and its uses.
+
+* :func:`gamma` -- the least upper bound gamma(alpha, beta, p, g, chi) of Lemma 1 /
+  Theorem 1, via the log-Beta function;
+* :func:`polyakov_bound` -- the classical bound of Polyakov [5] for the same
+  Lyapunov inequality;
+* :func:`observer_bound` -- T_ob of Theorem 2, (14)-(16);
+* :func:`controller_bound` -- T_c of Theorem 3, (37)/(49);
+* :func:`classical_controller_bound` -- the classical T_c-bar of (50), with the
+  observer term corrected (DESIGN.md errata 5).
+
+All functions broadcast over NumPy arrays of parameters.
+
+References
+----------
+[1] Jiang, Ge, Ji, Li, "Time-synchronized control with the least upper bound of
+    fixed settling time".
+[5] A. Polyakov, "Nonlinear feedback design for fixed-time stabilization of
+    linear control systems", IEEE TAC 57(8), 2012.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import betaln
+
+from .params import (
+    _bad,
+    check_observer_conditions,
+    check_open_interval,
+    check_positive,
+    check_nonnegative,
+)
+
+__all__ = [
+    "gamma",
+    "polyakov_bound",
+    "observer_bound",
+    "controller_bound",
+    "classical_controller_bound",
+    "ObserverBound",
+    "ControllerBound",
+    "ClassicalControllerBound",
+]
+
+
+def _out(x):
+    x = np.asarray(x, dtype=float)
+    return float(x) if x.ndim == 0 else x
+
+
+def _check_lyapunov_args(alpha, beta, p, g, chi, where):
+    alpha = check_positive("alpha", alpha, where)
+    beta = check_positive("beta", beta, where)
+    p = check_positive("p", p, where)
+    g = check_positive("g", g, where)
+    chi = check_positive("chi", chi, where)
+    bad = _bad(p * chi < 1.0, p, chi)
+    if bad is not None:
+        raise ValueError(f"p*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0]*bad[1]:.6g} must be < 1 ({where})")
+    bad = _bad(g * chi > 1.0, g, chi)
+    if bad is not None:
+        raise ValueError(f"g*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0]*bad[1]:.6g} must be > 1 ({where})")
+    return alpha, beta, p, g, chi
+
+
+def gamma(alpha, beta, p, g, chi=1.0):
+    r"""Least upper bound of the settling time for V' <= -(alpha V^p + beta V^g)^chi.
+
+    .. math::
+        \gamma = \int_0^\infty \frac{dV}{(\alpha V^p + \beta V^g)^\chi}
+               = \frac{B(\omega_p, \omega_g)}{\alpha^{\chi-\omega_p}\beta^{\omega_p}(g-p)},
+        \quad \omega_p = \frac{1-\chi p}{g-p},\ \omega_g = \frac{\chi g-1}{g-p}.
+
+    Evaluated as ``exp(log B - (chi - w_p) log alpha - w_p log beta - log(g - p))``
+    so it neither overflows nor forms ``0 * inf`` for extreme gains.
+
+    Parameters
+    ----------
+    alpha, beta, p, g, chi : float or array_like
+        Positive, with ``p*chi < 1 < g*chi``; broadcast together.
+
+    Returns
+    -------
+    float or ndarray
+
+    Raises
+    ------
+    ValueError
+        If a parameter is not finite and positive or ``p*chi < 1 < g*chi`` fails.
+
+    References
+    ----------
+    Lemma 1 and Theorem 1, (9) and (12) of [1] (with the denominator of (12) read
+    as ``alpha^(chi - w_p) beta^w_p (g - p)``, DESIGN.md errata 3).
+    """
+    alpha, beta, p, g, chi = _check_lyapunov_args(alpha, beta, p, g, chi, "Lemma 1")
+    gp = g - p
+    wp = (1.0 - chi * p) / gp
+    wg = (chi * g - 1.0) / gp
+    log_val = betaln(wp, wg) - (chi - wp) * np.log(alpha) - wp * np.log(beta) - np.log(gp)
+    return _out(np.exp(log_val))
+
+
+def polyakov_bound(alpha, beta, p, g, chi=1.0):
+    """Polyakov's classical bound for V' <= -(alpha V^p + beta V^g)^chi.
+
+    ``1/(alpha^chi (1 - p chi)) + 1/(beta^chi (g chi - 1))``; for chi = 1 this is
+    ``1/(alpha (1 - p)) + 1/(beta (g - 1))``.  It splits the integral of Lemma 1 at
+    V = 1 and drops one term on each side, so it is strictly above :func:`gamma`.
+
+    References
+    ----------
+    Lemma 1 of [5]; used in (50) of [1].
+    """
+    alpha, beta, p, g, chi = _check_lyapunov_args(alpha, beta, p, g, chi, "Polyakov's bound")
+    val = 1.0 / (alpha**chi * (1.0 - p * chi)) + 1.0 / (beta**chi * (g * chi - 1.0))
+    return _out(val)
+
+
+@dataclass(frozen=True)
+class ObserverBound:
+    """Parts of the observer bound (14)-(15) of Theorem 2.
+
+    ``T_ob = gamma_ob + T_ob2 + T_ob0`` with ``T_ob2 = (sigma + M gamma_ob)/((1 - M h/k1) m)``
+    and ``T_ob0 = sigma/m``.
+    """
+
+    gamma_ob: float | np.ndarray
+    h: float | np.ndarray
+    M: float | np.ndarray
+    m: float | np.ndarray
+    T_ob1: float | np.ndarray
+    T_ob2: float | np.ndarray
+    T_ob0: float | np.ndarray
+    T_ob: float | np.ndarray
+
+    def as_dict(self) -> dict:
+        return {k: _jsonable(v) for k, v in self.__dict__.items()}
+
+
+@dataclass(frozen=True)
+class ControllerBound:
+    """Parts of the controller bound (37)/(49): ``T_c = T_ob + gamma_c1 + gamma_c2``."""
+
+    observer: ObserverBound
+    T_ob: float | np.ndarray
+    gamma_c1: float | np.ndarray
+    gamma_c2: float | np.ndarray
+    T_c: float | np.ndarray
+
+    def as_dict(self) -> dict:
+        d = {k: _jsonable(v) for k, v in self.__dict__.items() if k != "observer"}
+        d.update({f"observer_{k}": v for k, v in self.observer.as_dict().items()})
+        return d
+
+
+@dataclass(frozen=True)
+class ClassicalControllerBound:
+    """Parts of the classical bound (50): Polyakov's bound applied stage by stage.
+
+    ``T_c = T_ob + T_c1 + T_c2`` with ``T_ob = T_ob1 + T_ob2 + T_ob0`` where ``T_ob1``
+    is Polyakov's bound for ``V' <= -2k1 V^(3/4) - 2k2 V^((1+lam)/2)``.
+    """
+
+    T_ob1: float | np.ndarray
+    T_ob2: float | np.ndarray
+    T_ob0: float | np.ndarray
+    T_ob: float | np.ndarray
+    T_c1: float | np.ndarray
+    T_c2: float | np.ndarray
+    T_c: float | np.ndarray
+
+    def as_dict(self) -> dict:
+        return {k: _jsonable(v) for k, v in self.__dict__.items()}
+
+
+def _jsonable(v):
+    return v.tolist() if isinstance(v, np.ndarray) else float(v)
+
+
+def _observer_args(k1, k2, k3, lam, sigma, delta):
+    k1 = check_positive("k1", k1, "observer gains of (13)")
+    k2 = check_positive("k2", k2, "observer gains of (13)")
+    k3 = check_positive("k3", k3, "observer gains of (13)")
+    lam = check_open_interval("lam", lam, 1.0, np.inf, "observer (13)")
+    sigma = check_nonnegative("sigma", sigma, "Assumption 1")
+    delta = check_nonnegative("delta", delta, "Assumption 1")
+    M, m, h = check_observer_conditions(k1, k3, delta)
+    return k1, k2, k3, lam, sigma, delta, M, m, h
+
+
+def observer_bound(*, k1, k2, k3, lam, sigma, delta) -> ObserverBound:
+    """Fixed-time bound T_ob of the disturbance observer, Theorem 2.
+
+    ``T_ob <= gamma_ob + (sigma + M gamma_ob)/((1 - M h/k1) m) + sigma/m`` with
+    ``gamma_ob = gamma(2k1, 2k2, 3/4, (1+lam)/2, 1)``, ``M = k3 + delta``,
+    ``m = k3 - delta``, ``h = 1/k1 + (2e/(m k1))^(1/3)``.
+
+    Raises ``ValueError`` if conditions (16) fail.
+
+    References
+    ----------
+    (14)-(16) of [1]; g = (1 + lam)/2 as in (15) (DESIGN.md errata 2).
+    """
+    k1, k2, k3, lam, sigma, delta, M, m, h = _observer_args(k1, k2, k3, lam, sigma, delta)
+    g_ob = np.asarray(gamma(2 * k1, 2 * k2, 0.75, (1 + lam) / 2, 1.0))
+    T2 = (sigma + M * g_ob) / ((1 - M * h / k1) * m)
+    T0 = sigma / m
+    return ObserverBound(
+        gamma_ob=_out(g_ob), h=_out(h), M=_out(M), m=_out(m),
+        T_ob1=_out(g_ob), T_ob2=_out(T2), T_ob0=_out(T0), T_ob=_out(g_ob + T2 + T0),
+    )
+
+
+def _stage_gammas(fun, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2):
+    check_open_interval("p1", p1, 0.5, 1.0, "range after (36)", lo_txt="1/2")
+    check_open_interval("g1", g1, 1.0, 4.0, "range after (36)")
+    check_open_interval("p2", p2, 0.0, 1.0, "after (28)")
+    check_open_interval("g2", g2, 1.0, np.inf, "after (28)")
+    for name, v, w in (("alpha1", alpha1, "(24)"), ("beta1", beta1, "(24)"),
+                       ("alpha2", alpha2, "(28)"), ("beta2", beta2, "(28)")):
+        check_positive(name, v, w)
+    p1, g1, p2, g2 = (np.asarray(v, float) for v in (p1, g1, p2, g2))
+    c1 = fun(2 * np.asarray(alpha1, float), 2 * np.asarray(beta1, float), (1 + p1) / 2, (1 + g1) / 2, 1.0)
+    c2 = fun(2 * np.asarray(alpha2, float), 2 * np.asarray(beta2, float), (1 + p2) / 2, (1 + g2) / 2, 1.0)
+    return np.asarray(c1), np.asarray(c2)
+
+
+def controller_bound(*, k1, k2, k3, lam, sigma, delta,
+                     alpha1, beta1, p1, g1, alpha2, beta2, p2, g2) -> ControllerBound:
+    """Enhanced settling-time bound T_c of Theorem 3.
+
+    ``T_c <= T_ob + gamma_c1 + gamma_c2`` with
+    ``gamma_c1 = gamma(2 alpha1, 2 beta1, (1+p1)/2, (1+g1)/2, 1)`` (Lemma 3) and
+    ``gamma_c2 = gamma(2 alpha2, 2 beta2, (1+p2)/2, (1+g2)/2, 1)``.
+
+    References
+    ----------
+    (37)-(39) and (49) of [1].
+    """
+    ob = observer_bound(k1=k1, k2=k2, k3=k3, lam=lam, sigma=sigma, delta=delta)
+    c1, c2 = _stage_gammas(gamma, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2)
+    T_ob = np.asarray(ob.T_ob)
+    return ControllerBound(observer=ob, T_ob=ob.T_ob, gamma_c1=_out(c1), gamma_c2=_out(c2),
+                           T_c=_out(T_ob + c1 + c2))
+
+
+def classical_controller_bound(*, k1, k2, k3, lam, sigma, delta,
+                               alpha1, beta1, p1, g1, alpha2, beta2, p2, g2,
+                               printed_observer_term: bool = False) -> ClassicalControllerBound:
+    """Classical bound T_c-bar of (50): Polyakov's bound used for each stage.
+
+    The observer stage ``V' <= -2k1 V^(3/4) - 2k2 V^((1+lam)/2)`` gives
+    ``2/k1 + 1/(k2 (lam - 1))``; the paper prints ``1/(k1(1-3/4)) + 2/(k2(lam-1))``,
+    twice as large (DESIGN.md errata 5).  ``printed_observer_term=True`` uses the
+    printed form, for comparison only.  The remaining terms are as printed:
+    ``(sigma + M gamma_ob)/((1 - M h/k1) m) + sigma/m + 1/(alpha1(1-p1)) +
+    1/(beta1(g1-1)) + 1/(alpha2(1-p2)) + 1/(beta2(g2-1))``.
+
+    References
+    ----------
+    (50) of [1]; Polyakov [5].
+    """
+    ob = observer_bound(k1=k1, k2=k2, k3=k3, lam=lam, sigma=sigma, delta=delta)
+    k1a, k2a, lama = (np.asarray(v, float) for v in (k1, k2, lam))
+    if printed_observer_term:
+        T1 = 1.0 / (k1a * 0.25) + 2.0 / (k2a * (lama - 1.0))
+    else:
+        T1 = np.asarray(polyakov_bound(2 * k1a, 2 * k2a, 0.75, (1 + lama) / 2, 1.0))
+    c1, c2 = _stage_gammas(polyakov_bound, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2)
+    T_ob = T1 + np.asarray(ob.T_ob2) + np.asarray(ob.T_ob0)
+    return ClassicalControllerBound(T_ob1=_out(T1), T_ob2=ob.T_ob2, T_ob0=ob.T_ob0, T_ob=_out(T_ob),
+                                    T_c1=_out(c1), T_c2=_out(c2), T_c=_out(T_ob + c1 + c2))

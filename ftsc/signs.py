@@ -1,0 +1,206 @@
+"""Sign functions (2)-(6) of [1].
+
+The classical (element-wise) sign function ``sign_c`` and its power ``sig_c``,
+and the norm-normalised sign function ``sign_n`` and its power ``sig_n``.
+
+Vectors hold their components on the **last** axis, so one call works on a
+single vector of shape ``(n,)`` and on a batch of shape ``(..., n)``.
+
+Exponents may be any positive real number: ``sig_c`` and ``sig_n`` are defined
+through absolute values and norms, so the paper's requirement that exponents be
+ratios of odd integers (after (24) and (28)) is not needed here.
+
+The compiled scalar/vector kernels below (``_sign``, ``_sig``, ``_norm``,
+``_pow_norm``) are the single implementation used by every law in the package.
+
+References
+----------
+[1] W. Jiang, S. S. Ge, R. Ji, D. Li, "Time-synchronized control with the least
+    upper bound of fixed settling time", J. Automation and Intelligence.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+
+__all__ = ["sign_c", "sig_c", "sign_n", "sig_n"]
+
+_TINY = 1e-150  # below this (or above 1/_TINY) the sum of squares may under/overflow
+_HUGE = 1e150
+
+
+@njit
+def _sign(x):
+    """Classical sign (2): +1, 0, -1 (exact zero maps to zero)."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit
+def _sig(x, a):
+    """``sign_c(x) |x|^a`` of (4) for a scalar; exactly 0 at x = 0."""
+    if x == 0.0:
+        return 0.0
+    if x > 0.0:
+        return x**a
+    return -((-x) ** a)
+
+
+@njit
+def _norm(v):
+    """Euclidean norm of a 1-D array, safe from overflow and underflow."""
+    n = v.shape[0]
+    ss = 0.0
+    amax = 0.0
+    for i in range(n):
+        a = abs(v[i])
+        ss += a * a
+        if a > amax:
+            amax = a
+    if amax == 0.0:
+        return 0.0
+    if amax > _TINY and amax < _HUGE:
+        return math.sqrt(ss)
+    ss = 0.0
+    for i in range(n):
+        q = v[i] / amax
+        ss += q * q
+    return amax * math.sqrt(ss)
+
+
+@njit
+def _pow_norm(r, a):
+    """``r^(a-1)`` for r > 0 and 0 for r = 0: the factor with sig_n^a(x) = r^(a-1) x."""
+    if r == 0.0:
+        return 0.0
+    return r ** (a - 1.0)
+
+
+@njit
+def _sign_c_flat(x, out):
+    for i in range(x.shape[0]):
+        out[i] = _sign(x[i])
+
+
+@njit
+def _sig_c_flat(x, a, out):
+    for i in range(x.shape[0]):
+        out[i] = _sig(x[i], a)
+
+
+@njit
+def _sig_n_rows(x, a, out):
+    # x: (B, n).  Written with the norm split as r = amax * q (q in [1, sqrt(n)]) so
+    # that the unit vector and r^a are finite whenever the true values are.
+    for b in range(x.shape[0]):
+        amax = 0.0
+        for i in range(x.shape[1]):
+            amax = max(amax, abs(x[b, i]))
+        if amax == 0.0:
+            for i in range(x.shape[1]):
+                out[b, i] = 0.0
+            continue
+        ss = 0.0
+        for i in range(x.shape[1]):
+            q = x[b, i] / amax
+            ss += q * q
+        q = math.sqrt(ss)
+        scale = 1.0 if a == 0.0 else (amax**a) * (q**a)
+        for i in range(x.shape[1]):
+            out[b, i] = (x[b, i] / amax / q) * scale
+
+
+def _as_float_array(x, name: str) -> np.ndarray:
+    arr = np.asarray(x, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite; got non-finite entries in {arr!r}")
+    return arr
+
+
+def _check_exponent(a, name: str = "a") -> float:
+    try:
+        a = float(a)
+    except (TypeError, ValueError):
+        raise TypeError(f"exponent {name} must be a real number, got {a!r}") from None
+    if not np.isfinite(a) or a < 0.0:
+        raise ValueError(f"exponent {name} must be finite and >= 0, got {a!r}")
+    return a
+
+
+def sign_c(x) -> np.ndarray:
+    """Classical sign function (2)-(3), element-wise.
+
+    Returns +1, 0 or -1 for each entry; an exact zero maps to 0.
+
+    References
+    ----------
+    Implements (2)-(3) of [1].
+    """
+    arr = _as_float_array(x, "x")
+    flat = np.ascontiguousarray(arr).reshape(-1)
+    out = np.empty_like(flat)
+    _sign_c_flat(flat, out)
+    return out.reshape(arr.shape)
+
+
+def sig_c(x, a) -> np.ndarray:
+    """Element-wise signed power ``sign_c(x_i) |x_i|^a`` (4).
+
+    References
+    ----------
+    Implements (4) of [1].
+    """
+    a = _check_exponent(a)
+    arr = _as_float_array(x, "x")
+    flat = np.ascontiguousarray(arr).reshape(-1)
+    out = np.empty_like(flat)
+    if a == 0.0:
+        _sign_c_flat(flat, out)
+    else:
+        _sig_c_flat(flat, a, out)
+    return out.reshape(arr.shape)
+
+
+def _rows(arr: np.ndarray) -> np.ndarray:
+    if arr.ndim == 0:
+        raise ValueError("sign_n/sig_n need a vector (components on the last axis), got a scalar")
+    return np.ascontiguousarray(arr).reshape(-1, arr.shape[-1])
+
+
+def sign_n(x) -> np.ndarray:
+    """Norm-normalised sign function (5): ``x / ||x||``, and 0 at ``x = 0``.
+
+    The norm is taken over the last axis; it is computed with scaling so the
+    result is finite (and of unit norm) for every finite non-zero input.
+
+    References
+    ----------
+    Implements (5) of [1] (Definition 3).
+    """
+    arr = _as_float_array(x, "x")
+    rows = _rows(arr)
+    out = np.empty_like(rows)
+    _sig_n_rows(rows, 0.0, out)
+    return out.reshape(arr.shape)
+
+
+def sig_n(x, a) -> np.ndarray:
+    """Norm-normalised signed power (6): ``||x||^a sign_n(x)``.
+
+    References
+    ----------
+    Implements (6) of [1] (Definition 3).
+    """
+    a = _check_exponent(a)
+    arr = _as_float_array(x, "x")
+    rows = _rows(arr)
+    out = np.empty_like(rows)
+    _sig_n_rows(rows, a, out)
+    return out.reshape(arr.shape)

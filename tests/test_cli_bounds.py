@@ -1,0 +1,43 @@
+"""`ftsc bounds` (49)-(50)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from ftsc.cli import main
+
+
+def test_bounds_json_eq49_eq50(capsys):
+    assert main(["bounds", "--json", "--sigma", "0.6486"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("T_ob", "gamma_ob", "gamma_c1", "gamma_c2", "T_c", "T_c_classical"):
+        assert key in out
+    assert round(out["T_c"], 4) == 9.3019
+    assert round(out["T_c_classical"], 4) == 19.2464
+
+
+def test_bounds_table_and_fraction_flags(capsys):
+    assert main(["bounds", "--p1", "7/13", "--lam", "11/9"]) == 0
+    out = capsys.readouterr().out
+    assert "T_c = T_ob + gamma_c1 + gamma_c2" in out and "9.3019" in out
+
+
+def test_bounds_override_changes_result(capsys):
+    main(["bounds", "--json", "--alpha2", "10", "--beta2", "0.4"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["gamma_c2"] == pytest.approx(2.1658807888516547 / 2)
+
+
+@pytest.mark.parametrize("argv,msg", [
+    (["bounds", "--k1", "5"], "k1 = 5 must exceed M*h"),
+    (["bounds", "--p1", "abc"], "not a number"),
+    (["bounds", "--g1", "5"], "g1 = 5 must satisfy 1 < g1 < 4"),
+])
+def test_bounds_invalid_exit_2_no_traceback(argv, msg):
+    r = subprocess.run([sys.executable, "-m", "ftsc.cli", *argv], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert msg in r.stderr
+    assert "Traceback" not in r.stderr
+    assert r.stdout == ""
