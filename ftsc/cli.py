@@ -99,6 +99,67 @@ def _cmd_bounds(args) -> int:
     return 0
 
 
+# -------------------------------------------------------------- simulate ----
+
+
+def _vector(text):
+    parts = [p for p in str(text).replace(" ", "").split(",") if p != ""]
+    if not parts:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}")
+    try:
+        return [parse_number(p) for p in parts]
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _positive(text):
+    v = _num(text)
+    if not (v > 0) or v != v or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be finite and > 0, got {text!r}")
+    return v
+
+
+def _cmd_simulate(args) -> int:
+    import numpy as np
+
+    from .controllers import ElementwiseController, SynchronizedController
+    from .metrics import summarize
+    from .plants import table2_plant
+    from .simulate import simulate
+
+    params = _params_from(args)
+    plant = table2_plant()
+    for name in ("x1", "x2"):
+        if len(getattr(args, name)) != plant.n:
+            raise UsageError(f"--{name} needs {plant.n} components for the Table 2 plant, got {len(getattr(args, name))}")
+    if args.dt > args.T:
+        raise UsageError(f"--dt {args.dt:g} must not exceed --T {args.T:g}")
+    cls = SynchronizedController if args.controller == "sync" else ElementwiseController
+    res = simulate(plant, cls.from_params(params), params.observer, np.array(args.x1), np.array(args.x2),
+                   T=args.T, dt=args.dt, method=args.method, save_every=args.save_every)
+    summary = summarize(res, tol=args.tol)
+    if args.out:
+        res.meta["params"] = params.to_flat()
+        res.save(args.out)
+        summary["out"] = str(args.out)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"controller {args.controller}: {res.message}")
+        st = ", ".join("never" if v is None else f"{v:.4f}" for v in summary["settling_times"])
+        print(f"settling times at tol {args.tol:g}: [{st}] s")
+        f = lambda v, spec=".4f": "n/a" if v is None else format(v, spec)
+        print(f"synchronization spread: {f(summary['sync_spread'])} s (absolute tol), "
+              f"{f(summary['sync_spread_relative'])} s (relative tol {summary['relative_tol']:g})")
+        print(f"control energy E = {summary['energy']:.4f}")
+        print(f"path length = {summary['path_length']:.4f} (ratio to straight line {f(summary['path_length_ratio'])})")
+        print(f"observer settling time (||z1 - Delta|| <= 1e-2): {f(summary['observer_settling_time'])} s")
+        print("final x1 = [" + ", ".join(f"{v:.3e}" for v in summary["final_x1"]) + "]")
+        if args.out:
+            print(f"saved {args.out}")
+    return 0 if res.success else 1
+
+
 # ------------------------------------------------------------------ main ----
 
 
@@ -112,6 +173,20 @@ def build_parser() -> argparse.ArgumentParser:
     _add_param_flags(pb)
     pb.add_argument("--json", action="store_true", help="print one JSON object")
     pb.set_defaults(func=_cmd_bounds)
+
+    ps = sub.add_parser("simulate", help="one closed-loop run on the Table 2 plant and its metrics")
+    ps.add_argument("--controller", choices=["sync", "elementwise"], default="sync")
+    ps.add_argument("--x1", type=_vector, required=True, help="initial x1, e.g. 1,2,3")
+    ps.add_argument("--x2", type=_vector, default=[0.0, 0.0, 0.0], help="initial x2 (default 0,0,0)")
+    ps.add_argument("--T", type=_positive, default=10.0, help="horizon in s (default 10)")
+    ps.add_argument("--dt", type=_positive, default=1e-4, help="fixed step in s (default 1e-4)")
+    ps.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance (default 1e-4)")
+    ps.add_argument("--method", choices=["euler", "rk4"], default="euler")
+    ps.add_argument("--save-every", type=int, default=1, dest="save_every")
+    ps.add_argument("--out", default=None, help="save the run to this .npz file")
+    ps.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_param_flags(ps)
+    ps.set_defaults(func=_cmd_simulate)
 
     return parser
 

@@ -1,0 +1,301 @@
+"""Controllers of [1]: the synchronized controller (28)-(36), (41)-(43) and the
+element-wise baseline (44)-(48).
+
+Every law is one compiled function ``law(x1, x2, zhat, f0v, cp, v)`` that writes
+``v`` such that the control is ``u = -G0^{-1} v``; ``zhat`` is the disturbance
+estimate (the observer's z1), ``f0v`` the value of f0 and ``cp`` the law's packed
+constants.  The simulators, the batch simulator and the Python helpers all call
+these same functions.
+
+References
+----------
+(24)-(36), (41)-(43) and (44)-(48) of [1].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+from .params import FTSCParams, ReachingLaw, SlidingManifold
+from .signs import _norm, _pow_norm, _sig
+
+__all__ = [
+    "SynchronizedController",
+    "ElementwiseController",
+    "ZeroInput",
+    "switching_constants",
+    "elementwise_switching_constants",
+]
+
+# branch codes of the switching manifolds (29)/(45)
+BRANCH_ON_MANIFOLD = 0  # s* = 0: singularity-free form (41)-(43)
+BRANCH_OUTER = 1        # s* != 0, ||x1|| > eps: (24)
+BRANCH_INNER = 2        # s* != 0, ||x1|| <= eps: l1 x1 + l2 sig_n^4(x1)
+
+
+def switching_constants(alpha1, beta1, p1, g1, eps):
+    """l1, l2 of (35)-(36), which make (29)-(30) continuous at ||x1|| = eps."""
+    l1 = alpha1 * (4 / 3 - p1 / 3) * eps ** (p1 - 1) + beta1 * (4 / 3 - g1 / 3) * eps ** (g1 - 1)
+    l2 = alpha1 * (p1 / 3 - 1 / 3) * eps ** (p1 - 4) + beta1 * (g1 / 3 - 1 / 3) * eps ** (g1 - 4)
+    return l1, l2
+
+
+def elementwise_switching_constants(alpha1, beta1, p1, g1, eps):
+    """l3, l4 of (47)-(48), which make (45)-(46) C^1 at |x1,i| = eps."""
+    l3 = (2 - p1) * alpha1 * eps ** (p1 - 1) + (2 - g1) * beta1 * eps ** (g1 - 1)
+    l4 = (p1 - 1) * alpha1 * eps ** (p1 - 2) + (g1 - 1) * beta1 * eps ** (g1 - 2)
+    return l3, l4
+
+
+# ------------------------------------------------------------ synchronized
+
+
+@njit
+def _rho2(x1, cp):
+    """(||x1||, rho2) with rho2 = a1 ||x1||^(p1-1) + b1 ||x1||^(g1-1) of (34) (0 at x1 = 0)."""
+    r = _norm(x1)
+    return r, cp[0] * _pow_norm(r, cp[2]) + cp[1] * _pow_norm(r, cp[3])
+
+
+@njit
+def _sync_coeffs(x1, x2, cp):
+    """Switching manifold (29)-(30) as scalar coefficients.
+
+    Returns ``(cs, ca, cb, branch)`` with ``s_s = cs x1`` and
+    ``ds_s/dt = ca x1 + cb x2``:
+
+    * s* = 0 (any ||x1||): ``ds_s/dt = -J(x1)`` of (43) -- singularity-free (Theorem 4);
+    * s* != 0, ||x1|| > eps: ``rho2 x1`` and ``rho1 x1 x1^T x2 + rho2 x2`` (33)-(34);
+    * s* != 0, ||x1|| <= eps: ``l1 x1 + l2 sig_n^4(x1)`` and its derivative (30).
+    """
+    a1 = cp[0]
+    b1 = cp[1]
+    p1 = cp[2]
+    g1 = cp[3]
+    eps = cp[4]
+    r, rho2 = _rho2(x1, cp)  # (34)
+    on = True
+    for i in range(x1.shape[0]):
+        if x2[i] + rho2 * x1[i] != 0.0:  # trigger s* of (32)
+            on = False
+            break
+    if on:
+        # (43): J = a1^2 p1 sig_n^{2p1-1} + b1^2 g1 sig_n^{2g1-1} + a1 b1 (p1+g1) sig_n^{p1+g1-1}
+        cj = (a1 * a1 * p1 * _pow_norm(r, 2 * p1 - 1) + b1 * b1 * g1 * _pow_norm(r, 2 * g1 - 1)
+              + a1 * b1 * (p1 + g1) * _pow_norm(r, p1 + g1 - 1))
+        return rho2, -cj, 0.0, BRANCH_ON_MANIFOLD
+    xx = 0.0
+    for i in range(x1.shape[0]):
+        xx += x1[i] * x2[i]
+    if r > eps:
+        rho1 = a1 * (p1 - 1) * r ** (p1 - 3) + b1 * (g1 - 1) * r ** (g1 - 3)  # (33)
+        return rho2, rho1 * xx, rho2, BRANCH_OUTER
+    l1 = cp[5]
+    l2 = cp[6]
+    r3 = r * r * r
+    return l1 + l2 * r3, 3.0 * l2 * r * xx, l1 + l2 * r3, BRANCH_INNER
+
+
+@njit
+def _sync_law(x1, x2, zhat, f0v, cp, v):
+    """Synchronized controller (28): v = a2 sig_n^p2(s) + b2 sig_n^g2(s) + ds_s/dt + f0 + zhat."""
+    cs, ca, cb, _ = _sync_coeffs(x1, x2, cp)
+    a2 = cp[7]
+    b2 = cp[8]
+    p2 = cp[9]
+    g2 = cp[10]
+    n = x1.shape[0]
+    ss = 0.0
+    for i in range(n):
+        si = x2[i] + cs * x1[i]  # s = x2 + s_s (31)
+        v[i] = si
+        ss += si * si
+    rs = math.sqrt(ss)
+    if not (rs > 1e-150 and rs < 1e150):
+        rs = _norm(v)
+    k = a2 * _pow_norm(rs, p2) + b2 * _pow_norm(rs, g2)
+    for i in range(n):
+        v[i] = k * v[i] + ca * x1[i] + cb * x2[i] + f0v[i] + zhat[i]
+
+
+# ------------------------------------------------------------ element-wise
+
+
+@njit
+def _ew_coeffs(x, y, cp):
+    """Element-wise switching law (45)-(46) for one component (x = x1_i, y = x2_i).
+
+    Returns ``(s_s_i, ds_s_i/dt, branch)``; the trigger s-bar*_i of (44) is taken
+    per component.  (46) is used with the factor 2 of d/dt(l4 |x| x) = 2 l4 |x| x'
+    (DESIGN.md errata 4).
+    """
+    a1 = cp[0]
+    b1 = cp[1]
+    p1 = cp[2]
+    g1 = cp[3]
+    eps = cp[4]
+    s_out = a1 * _sig(x, p1) + b1 * _sig(x, g1)
+    if y + s_out == 0.0:
+        # on the manifold: d/dt s_s = -(a1^2 p1 sig^{2p1-1} + b1^2 g1 sig^{2g1-1} + a1 b1 (p1+g1) sig^{p1+g1-1})
+        d = -(a1 * a1 * p1 * _sig(x, 2 * p1 - 1) + b1 * b1 * g1 * _sig(x, 2 * g1 - 1)
+              + a1 * b1 * (p1 + g1) * _sig(x, p1 + g1 - 1))
+        return s_out, d, BRANCH_ON_MANIFOLD
+    ax = abs(x)
+    if ax > eps:
+        return s_out, (a1 * p1 * ax ** (p1 - 1) + b1 * g1 * ax ** (g1 - 1)) * y, BRANCH_OUTER
+    l3 = cp[5]
+    l4 = cp[6]
+    return l3 * x + l4 * ax * x, l3 * y + 2.0 * l4 * ax * y, BRANCH_INNER
+
+
+@njit
+def _ew_law(x1, x2, zhat, f0v, cp, v):
+    """Element-wise controller (44): v_i = a2 sig_c^p2(s_i) + b2 sig_c^g2(s_i) + ds_s_i + f0_i + zhat_i."""
+    a2 = cp[7]
+    b2 = cp[8]
+    p2 = cp[9]
+    g2 = cp[10]
+    for i in range(x1.shape[0]):
+        s_s, ds, _ = _ew_coeffs(x1[i], x2[i], cp)
+        si = x2[i] + s_s
+        v[i] = a2 * _sig(si, p2) + b2 * _sig(si, g2) + ds + f0v[i] + zhat[i]
+
+
+@njit
+def _zero_law(x1, x2, zhat, f0v, cp, v):
+    """u = 0 (open loop)."""
+    for i in range(x1.shape[0]):
+        v[i] = 0.0
+
+
+# ------------------------------------------------------------ classes
+
+
+def _pack(manifold: SlidingManifold, reaching: ReachingLaw, lfun) -> np.ndarray:
+    m, r = manifold, reaching
+    la, lb = lfun(m.alpha1, m.beta1, m.p1, m.g1, m.eps)
+    return np.array([m.alpha1, m.beta1, m.p1, m.g1, m.eps, la, lb,
+                     r.alpha2, r.beta2, r.p2, r.g2], dtype=float)
+
+
+def _vec(name, a, n=None):
+    arr = np.ascontiguousarray(a, dtype=float)
+    if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
+        raise ValueError(f"{name} must be a 1-D array" + (f" of length {n}" if n else "") + f", got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+class _Controller:
+    name = "controller"
+    law = None
+    cp = np.zeros(0)
+
+    def v(self, x1, x2, zhat, f0v) -> np.ndarray:
+        """The law's output ``v`` (the control is ``u = -G0^{-1} v``)."""
+        x1 = _vec("x1", x1)
+        n = x1.shape[0]
+        args = [x1] + [_vec(nm, a, n) for nm, a in (("x2", x2), ("zhat", zhat), ("f0v", f0v))]
+        out = np.empty(n)
+        self.law(*args, self.cp, out)
+        return out
+
+    def control(self, x1, x2, zhat, f0v, G0) -> np.ndarray:
+        """The control ``u = -G0^{-1} v`` for one state."""
+        v = self.v(x1, x2, zhat, f0v)
+        G0 = np.asarray(G0, dtype=float)
+        return -np.linalg.solve(G0, v)
+
+
+class SynchronizedController(_Controller):
+    """Fixed-time-synchronized controller (28) with the switching manifold (29)-(36).
+
+    ``u = -G0^{-1} (a2 sig_n^p2(s) + b2 sig_n^g2(s) + ds_s/dt + f0 + z1)``,
+    ``s = x2 + s_s``.  On the manifold (s* = 0) the derivative of s_s is evaluated
+    in the singularity-free form ``-J(x1)`` of (41)-(43); the paper prints (41)
+    with ``+J``, but (42) gives ``J = -ds_s/dt`` there, so ``-J`` is what (28) is.
+
+    References
+    ----------
+    (28)-(36), (41)-(43), Theorems 3-4 of [1].
+    """
+
+    name = "sync"
+    law = staticmethod(_sync_law)
+
+    def __init__(self, manifold: SlidingManifold | None = None, reaching: ReachingLaw | None = None):
+        self.manifold = manifold or SlidingManifold()
+        self.reaching = reaching or ReachingLaw()
+        self.cp = _pack(self.manifold, self.reaching, switching_constants)
+
+    @classmethod
+    def from_params(cls, params: FTSCParams) -> "SynchronizedController":
+        return cls(params.manifold, params.reaching)
+
+    def switching_manifold(self, x1, x2):
+        """``(s_s, ds_s/dt, branch)`` of (29)-(30); branch 0: s*=0, 1: ||x1||>eps, 2: ||x1||<=eps."""
+        x1 = _vec("x1", x1)
+        x2 = _vec("x2", x2, x1.shape[0])
+        cs, ca, cb, br = _sync_coeffs(x1, x2, self.cp)
+        return cs * x1, ca * x1 + cb * x2, int(br)
+
+    def manifold_velocity(self, x1):
+        """The x2 with s* = 0 exactly: ``-(a1 sig_n^p1(x1) + b1 sig_n^g1(x1))`` of (25)/(32)."""
+        x1 = _vec("x1", x1)
+        _, rho2 = _rho2(x1, self.cp)
+        return -(rho2 * x1)
+
+    def sliding_variable(self, x1, x2):
+        """``s = x2 + s_s`` of (31)."""
+        s_s, _, _ = self.switching_manifold(x1, x2)
+        return np.asarray(x2, float) + s_s
+
+
+class ElementwiseController(_Controller):
+    """Element-wise fixed-time baseline (44)-(48) of Lemma 4 (classical sign functions).
+
+    The trigger s-bar* is taken per component, and (46) carries the factor 2
+    (DESIGN.md errata 4).
+
+    References
+    ----------
+    (44)-(48), Lemma 4 of [1].
+    """
+
+    name = "elementwise"
+    law = staticmethod(_ew_law)
+
+    def __init__(self, manifold: SlidingManifold | None = None, reaching: ReachingLaw | None = None):
+        self.manifold = manifold or SlidingManifold()
+        self.reaching = reaching or ReachingLaw()
+        self.cp = _pack(self.manifold, self.reaching, elementwise_switching_constants)
+
+    @classmethod
+    def from_params(cls, params: FTSCParams) -> "ElementwiseController":
+        return cls(params.manifold, params.reaching)
+
+    def switching_manifold(self, x1, x2):
+        """``(s_s, ds_s/dt, branches)`` of (45)-(46), component by component."""
+        x1 = _vec("x1", x1)
+        x2 = _vec("x2", x2, x1.shape[0])
+        out = [_ew_coeffs(a, b, self.cp) for a, b in zip(x1, x2)]
+        return (np.array([o[0] for o in out]), np.array([o[1] for o in out]),
+                np.array([int(o[2]) for o in out]))
+
+    def sliding_variable(self, x1, x2):
+        s_s, _, _ = self.switching_manifold(x1, x2)
+        return np.asarray(x2, float) + s_s
+
+
+class ZeroInput(_Controller):
+    """u = 0: the open-loop plant (used to check the integrators' order)."""
+
+    name = "zero"
+    law = staticmethod(_zero_law)
+
+    def __init__(self):
+        self.cp = np.zeros(1)

@@ -1,0 +1,171 @@
+"""Performance metrics of a run (DESIGN.md section 3, Section 4 of [1]).
+
+* settling time of component i at ``tol``: the first time after which
+  ``|x1_i| <= tol`` until the end of the run (NaN if it never settles);
+* synchronization spread: max - min of the component settling times, at an
+  absolute tolerance or at tolerances relative to each component's size;
+* control energy ``E = sum_i int u_i^2 dt``;
+* path length ``int ||dx1/dt|| dt`` and its ratio to the straight line;
+* ratio-persistence deviation ``max_{k != j} |x1_k/x1_j - c_kj| / |c_kj|`` on a window;
+* observer settling time: first time after which ``||z1 - Delta|| <= tol``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "settling_times",
+    "first_time_below",
+    "sync_spread",
+    "relative_settling_times",
+    "default_reference_time",
+    "control_energy",
+    "path_length",
+    "path_length_ratio",
+    "ratio_persistence_deviation",
+    "observer_settling_time",
+    "summarize",
+]
+
+
+def _check_tol(tol):
+    tol = np.asarray(tol, dtype=float)
+    if not np.all(np.isfinite(tol)) or np.any(tol <= 0):
+        raise ValueError(f"tol must be finite and > 0, got {tol}")
+    return tol
+
+
+def first_time_below(t, values, tol) -> float:
+    """First time after which ``values <= tol`` until the end (NaN if never)."""
+    t = np.asarray(t, float)
+    above = np.asarray(values, float) > tol
+    if not above.any():
+        return float(t[0])
+    last = int(np.flatnonzero(above)[-1])
+    return float("nan") if last == len(t) - 1 else float(t[last + 1])
+
+
+def settling_times(t, x1, tol=1e-4) -> np.ndarray:
+    """Per-component settling times of ``x1`` (shape (N, n)) at ``tol`` (scalar or (n,))."""
+    x1 = np.asarray(x1, float)
+    tol = np.broadcast_to(_check_tol(tol), (x1.shape[1],))
+    return np.array([first_time_below(t, np.abs(x1[:, i]), tol[i]) for i in range(x1.shape[1])])
+
+
+def default_reference_time(result, tol=1e-4) -> float:
+    """Half of the earliest component settling time at ``tol`` (0 if none settles).
+
+    At that instant every component is still away from zero and, for the
+    synchronized controller, the state is on the sliding surface.
+    """
+    st = settling_times(result.t, result.x1, tol)
+    st = st[np.isfinite(st)]
+    return 0.5 * float(st.min()) if st.size else 0.0
+
+
+def relative_settling_times(result, r=1e-3, t_ref=None) -> np.ndarray:
+    """Settling times at ``tol_i = r |x1_i(t_ref)|``.
+
+    Components of a ratio-persistent state shrink in fixed ratio, so they cross
+    tolerances proportional to their size at the same instant.  ``t_ref``
+    defaults to :func:`default_reference_time`.
+    """
+    if not (0 < r < 1):
+        raise ValueError(f"relative tolerance r must satisfy 0 < r < 1, got {r}")
+    if t_ref is None:
+        t_ref = default_reference_time(result)
+    k = int(np.searchsorted(result.t, t_ref))
+    k = min(k, len(result.t) - 1)
+    ref = np.abs(result.x1[k])
+    out = np.full(result.n, np.nan)
+    for i in range(result.n):
+        if ref[i] > 0:
+            out[i] = first_time_below(result.t, np.abs(result.x1[:, i]), r * ref[i])
+    return out
+
+
+def sync_spread(times) -> float:
+    """max - min of settling times (NaN if any component never settles)."""
+    times = np.asarray(times, float)
+    if np.any(np.isnan(times)):
+        return float("nan")
+    return float(times.max() - times.min())
+
+
+def control_energy(result) -> float:
+    """E = sum_i int_0^T u_i^2 dt (exact for the held control)."""
+    return float(result.energy[-1])
+
+
+def path_length(result, t_a=None, t_b=None) -> float:
+    """int_{t_a}^{t_b} ||dx1/dt|| dt (default: the whole run)."""
+    ka = 0 if t_a is None else int(np.searchsorted(result.t, t_a))
+    kb = len(result.t) - 1 if t_b is None else min(int(np.searchsorted(result.t, t_b)), len(result.t) - 1)
+    return float(result.path_length[kb] - result.path_length[ka])
+
+
+def path_length_ratio(result, t_a=None, t_b=None) -> float:
+    """Path length over the straight-line distance ||x1(t_a) - x1(t_b)|| (1 = a straight line)."""
+    ka = 0 if t_a is None else int(np.searchsorted(result.t, t_a))
+    kb = len(result.t) - 1 if t_b is None else min(int(np.searchsorted(result.t, t_b)), len(result.t) - 1)
+    chord = float(np.linalg.norm(result.x1[ka] - result.x1[kb]))
+    return path_length(result, t_a, t_b) / chord if chord > 0 else float("nan")
+
+
+def ratio_persistence_deviation(result, t_start, t_end) -> float:
+    """max over pairs k != j and t in [t_start, t_end] of |x1_k/x1_j - c_kj| / |c_kj|, c_kj at t_start.
+
+    Components that are exactly zero at t_start are left out (their ratio is undefined).
+    """
+    ka = int(np.searchsorted(result.t, t_start))
+    kb = int(np.searchsorted(result.t, t_end, side="right"))
+    X = result.x1[ka:kb]
+    if X.shape[0] == 0:
+        raise ValueError(f"window [{t_start}, {t_end}] holds no saved sample")
+    idx = [i for i in range(result.n) if X[0, i] != 0]
+    worst = 0.0
+    for a in idx:
+        for b in idx:
+            if a == b:
+                continue
+            c = X[0, a] / X[0, b]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                dev = np.abs(X[:, a] / X[:, b] - c) / abs(c)
+            worst = max(worst, float(np.nanmax(dev)))
+    return worst
+
+
+def observer_settling_time(result, tol=1e-2) -> float:
+    """First time after which ||z1 - Delta|| <= tol (the observer has converged)."""
+    tol = float(_check_tol(tol))
+    err = np.linalg.norm(result.z1 - result.delta, axis=1)
+    return first_time_below(result.t, err, tol)
+
+
+def summarize(result, tol=1e-4, rel=1e-3, observer_tol=1e-2) -> dict:
+    """Every metric of a run as a JSON-able dict."""
+    st = settling_times(result.t, result.x1, tol)
+    rst = relative_settling_times(result, rel)
+    def lst(a):
+        return [None if np.isnan(v) else float(v) for v in a]
+    def num(v):
+        return None if not np.isfinite(v) else float(v)
+    return {
+        "status": result.status,
+        "message": result.message,
+        "controller": result.controller,
+        "tol": float(tol),
+        "settling_times": lst(st),
+        "settling_time": num(np.max(st)) if not np.any(np.isnan(st)) else None,
+        "sync_spread": num(sync_spread(st)),
+        "relative_tol": float(rel),
+        "relative_settling_times": lst(rst),
+        "sync_spread_relative": num(sync_spread(rst)),
+        "energy": control_energy(result),
+        "path_length": path_length(result),
+        "path_length_ratio": num(path_length_ratio(result)),
+        "observer_settling_time": num(observer_settling_time(result, observer_tol)),
+        "final_x1": result.x1[-1].tolist(),
+        "final_x2": result.x2[-1].tolist(),
+    }

@@ -1,0 +1,74 @@
+"""Fixed-time disturbance observer (13) of [1], with the output error (errata 1).
+
+.. math::
+    \\dot z_0 = -k_1 \\operatorname{sig}_c^{1/2}(z_0 - x_2) - k_2 \\operatorname{sig}_c^{\\lambda}(z_0 - x_2)
+               + f_0 + G_0 u + z_1,\\qquad
+    \\dot z_1 = -k_3 \\operatorname{sign}_c(z_0 - x_2).
+
+The printed (13) uses ``sig_c(z0)`` and ``sign_c(z0)``; only the output-error form
+gives the error dynamics (17) (DESIGN.md errata 1).
+
+References
+----------
+(13), (17) of [1].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._jit import njit
+from .params import ObserverGains
+from .signs import _sign, _sig
+
+__all__ = ["observer_rhs", "observer_gains_array"]
+
+
+@njit
+def _observer_rhs(z0, z1, x2, known, og, dz0, dz1):
+    """Right-hand side of (13) in place.
+
+    ``known`` is the known part ``f0 + G0 u`` of the x2 dynamics; ``og`` is
+    ``[k1, k2, k3, lam]``.
+    """
+    k1 = og[0]
+    k2 = og[1]
+    k3 = og[2]
+    lam = og[3]
+    for i in range(z0.shape[0]):
+        e = z0[i] - x2[i]
+        dz0[i] = -k1 * _sig(e, 0.5) - k2 * _sig(e, lam) + known[i] + z1[i]
+        dz1[i] = -k3 * _sign(e)
+
+
+def observer_gains_array(gains: ObserverGains) -> np.ndarray:
+    """Pack :class:`ObserverGains` as the ``og`` array the compiled law takes."""
+    return np.array([gains.k1, gains.k2, gains.k3, gains.lam], dtype=float)
+
+
+def observer_rhs(z0, z1, x2, known, gains: ObserverGains):
+    """Evaluate (13): returns ``(dz0/dt, dz1/dt)`` for one vector.
+
+    Parameters
+    ----------
+    z0, z1 : array_like, shape (n,)
+        Observer states (estimates of x2 and of the disturbance Delta).
+    x2 : array_like, shape (n,)
+        Measured velocity.
+    known : array_like, shape (n,)
+        ``f0 + G0 u``.
+    gains : ObserverGains
+
+    References
+    ----------
+    (13) of [1], in the output-error form (DESIGN.md errata 1).
+    """
+    arrs = [np.ascontiguousarray(a, dtype=float) for a in (z0, z1, x2, known)]
+    n = arrs[0].shape
+    for name, a in zip(("z0", "z1", "x2", "known"), arrs):
+        if a.ndim != 1 or a.shape != n:
+            raise ValueError(f"{name} must have shape {n}, got {a.shape}")
+    dz0 = np.empty(n)
+    dz1 = np.empty(n)
+    _observer_rhs(*arrs, observer_gains_array(gains), dz0, dz1)
+    return dz0, dz1

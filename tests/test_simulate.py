@@ -1,0 +1,267 @@
+"""Closed loop: Theorems 2-4, Lemma 3/4, simulator correctness and bad input."""
+
+import math
+
+import numba
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from ftsc import gamma, table2
+from ftsc.controllers import ElementwiseController, SynchronizedController, ZeroInput
+from ftsc.metrics import (
+    first_time_below,
+    observer_settling_time,
+    ratio_persistence_deviation,
+    relative_settling_times,
+    settling_times,
+    sync_spread,
+)
+from ftsc.plants import AffinePlant, SinusoidalDisturbance, linear_plant, table2_plant
+from ftsc.simulate import SimulationResult, simulate
+
+P = table2()
+SYNC = SynchronizedController.from_params(P)
+EW = ElementwiseController.from_params(P)
+
+
+def test_theorem2_observer_converges_before_eq14_from_many_initial_errors():
+    rng = np.random.default_rng(7)
+    plant = table2_plant()
+    worst = 0.0
+    for _ in range(12):
+        x1 = rng.uniform(-20, 20, 3)
+        x2 = rng.uniform(-5, 5, 3)
+        z0 = x2 + rng.normal(size=3) * 10 ** rng.uniform(-2, 1.5)
+        z1 = plant.eval_disturbance(0.0) + rng.normal(size=3) * 10 ** rng.uniform(-2, 1.2)
+        sigma = np.linalg.norm(z1 - plant.eval_disturbance(0.0))  # Assumption 1 / errata 6
+        T_ob = P.replace(sigma=sigma).observer_bound().T_ob
+        r = simulate(plant, SYNC, P.observer, x1, x2, z0_0=z0, z1_0=z1, T=5.0, dt=1e-4, save_every=10)
+        assert r.success
+        t1 = observer_settling_time(r, 1e-2)
+        t0 = first_time_below(r.t, np.linalg.norm(r.z0 - r.x2, axis=1), 1e-3)
+        assert t1 < T_ob and t0 < T_ob
+        worst = max(worst, t1 / T_ob)
+    assert worst < 1
+
+
+def test_theorem3_sliding_ratio_persistence_and_bound_eq37():
+    plant = table2_plant()
+    sigma = np.linalg.norm(plant.eval_disturbance(0.0))  # z1(0) = 0: initial estimate error = ||Delta(0)||
+    bound = P.replace(sigma=sigma).controller_bound()
+    for x1_0 in ([1.0, 2.0, 3.0], [30.0, -20.0, 10.0], [-100.0, 50.0, 80.0]):
+        r = simulate(plant, SYNC, P.observer, x1_0, [0.0, 0.0, 0.0], T=12.0, dt=1e-4, save_every=5)
+        assert r.success
+        s = np.array([np.linalg.norm(SYNC.sliding_variable(a, b)) for a, b in zip(r.x1, r.x2)])
+        t_s = first_time_below(r.t, s, 1e-5)          # s reaches ~0 and stays there
+        assert t_s < bound.T_ob + bound.gamma_c2
+        st = settling_times(r.t, r.x1, 1e-6)
+        assert np.all(st < bound.T_c)                   # (37)
+        # ratio persistent after s = 0, until the components are at the 1e-5 level
+        t_end = first_time_below(r.t, np.abs(r.x1).max(axis=1), 1e-2 * np.abs(x1_0).min())
+        assert ratio_persistence_deviation(r, t_s, t_end) < 1e-4
+
+
+@pytest.mark.parametrize("x1_0", [[1.0, 2.0, 3.0], [10.0, -20.0, 30.0], [-5.0, 1.0, 0.1], [40.0, 3.0, -7.0]])
+def test_time_synchronization_sync_vs_elementwise(x1_0):
+    dt = 1e-4
+    rs = simulate(None, SYNC, None, x1_0, [0, 0, 0], T=12.0, dt=dt)
+    re = simulate(None, EW, None, x1_0, [0, 0, 0], T=12.0, dt=dt)
+    spread_s = sync_spread(relative_settling_times(rs, 1e-3))
+    spread_e = sync_spread(relative_settling_times(re, 1e-3))
+    assert spread_s <= 3 * dt        # Definition 1: the components arrive together
+    assert spread_e > 0.3            # Lemma 4's controller: separate arrivals
+    print(f"relative spread sync {spread_s:.2e} s, element-wise {spread_e:.3f} s")
+
+
+def _sliding_time(r0, dt):
+    d = np.array([1.0, -2.0, 2.0]) / 3.0
+    x1_0 = r0 * d
+    x2_0 = SYNC.manifold_velocity(x1_0)
+    r = simulate(None, SYNC, False, x1_0, x2_0, T=7.0, dt=dt, save_every=1)
+    return first_time_below(r.t, np.linalg.norm(r.x1, axis=1), 1e-3)
+
+
+def test_theorem1_lub_approached_for_large_initial_state():
+    # On s = 0 with an exact disturbance estimate, ||x1|| obeys r' = -a1 r^p1 - b1 r^g1 (Lemma 3):
+    # the time from r0 to 0 tends to gamma_c1 as r0 -> infinity (Theorem 1's "accurate value").
+    m = P.manifold
+    g1 = gamma(2 * m.alpha1, 2 * m.beta1, (1 + m.p1) / 2, (1 + m.g1) / 2)
+    rate = lambda x: 1.0 / (m.alpha1 * x**m.p1 + m.beta1 * x**m.g1)
+    tail = quad(rate, 0, 1e-3)[0]
+    gaps = []
+    for r0, dt in ((1e1, 1e-4), (1e2, 1e-4), (1e3, 1e-5)):
+        t_meas = _sliding_time(r0, dt)
+        assert t_meas == pytest.approx(quad(rate, 1e-3, r0, limit=200)[0], abs=1e-3)
+        gaps.append(g1 - (t_meas + tail))
+    assert all(g > 0 for g in gaps)                    # below the LUB ...
+    assert gaps[0] > gaps[1] > gaps[2]                 # ... and approaching it
+    assert gaps[2] < 0.08
+
+
+def test_rk4_order_4_and_euler_order_1_on_smooth_problem():
+    dist = SinusoidalDisturbance([0.1, 0.0], [0.5, 1.0], [2.0, 3.0], [0.0, 1.0])
+    plant = linear_plant(A1=[-1.0, -2.0], A2=[-0.5, -0.1], disturbance=dist)
+    x1, x2 = [1.0, -1.0], [0.5, 0.0]
+    ref = simulate(plant, ZeroInput(), None, x1, x2, T=1.0, dt=1e-4, method="rk4")
+    for method, order in (("euler", 1), ("rk4", 4)):
+        errs = []
+        for dt in (0.02, 0.01, 0.005):
+            r = simulate(plant, ZeroInput(), None, x1, x2, T=1.0, dt=dt, method=method)
+            errs.append(np.abs(np.r_[r.x1[-1] - ref.x1[-1], r.x2[-1] - ref.x2[-1]]).max())
+        rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+        assert np.all(np.abs(rates - order) < 0.2), (method, rates)
+
+
+def test_rk4_closed_loop_agrees_with_euler():
+    a = simulate(None, SYNC, None, [1, 2, 3], [0, 0, 0], T=8.0, dt=1e-4, method="rk4")
+    b = simulate(None, SYNC, None, [1, 2, 3], [0, 0, 0], T=8.0, dt=1e-4)
+    assert a.success and b.success
+    np.testing.assert_allclose(a.settling_times(1e-4), b.settling_times(1e-4), atol=0.02)
+
+
+def _py_table2():
+    d = table2_plant().eval_disturbance
+    return AffinePlant.from_functions(3, lambda x1, x2, t: 5.0 * x1, lambda x1, x2, t: 2.0 * np.eye(3), d)
+
+
+def test_python_plant_runs_same_loop_as_compiled():
+    a = simulate(table2_plant(), SYNC, None, [1, 2, 3], [0, 0, 0], T=0.05, dt=1e-4)
+    b = simulate(_py_table2(), SYNC, None, [1, 2, 3], [0, 0, 0], T=0.05, dt=1e-4)
+    np.testing.assert_allclose(b.x1, a.x1, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(b.z1, a.z1, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(b.u, a.u, rtol=1e-12, atol=1e-12)
+
+
+@numba.njit(cache=True)
+def _arm_f0(x1, x2, t, p, out):
+    # two-link planar arm, point masses at the link ends: M(q) q'' + C(q, q') q' + g(q) = tau
+    m1, m2, l1, l2, grav = p[0], p[1], p[2], p[3], p[4]
+    c2 = math.cos(x1[1])
+    s2 = math.sin(x1[1])
+    M11 = (m1 + m2) * l1 * l1 + m2 * l2 * l2 + 2 * m2 * l1 * l2 * c2
+    M12 = m2 * l2 * l2 + m2 * l1 * l2 * c2
+    M22 = m2 * l2 * l2
+    h = m2 * l1 * l2 * s2
+    b1 = -h * (2 * x2[0] * x2[1] + x2[1] * x2[1]) + (m1 + m2) * grav * l1 * math.cos(x1[0]) \
+        + m2 * grav * l2 * math.cos(x1[0] + x1[1])
+    b2 = h * x2[0] * x2[0] + m2 * grav * l2 * math.cos(x1[0] + x1[1])
+    det = M11 * M22 - M12 * M12
+    out[0] = -(M22 * b1 - M12 * b2) / det
+    out[1] = -(-M12 * b1 + M11 * b2) / det
+
+
+@numba.njit(cache=True)
+def _arm_G0(x1, x2, t, p, out):
+    m1, m2, l1, l2 = p[0], p[1], p[2], p[3]
+    c2 = math.cos(x1[1])
+    M11 = (m1 + m2) * l1 * l1 + m2 * l2 * l2 + 2 * m2 * l1 * l2 * c2
+    M12 = m2 * l2 * l2 + m2 * l1 * l2 * c2
+    M22 = m2 * l2 * l2
+    det = M11 * M22 - M12 * M12
+    out[0, 0] = M22 / det
+    out[0, 1] = -M12 / det
+    out[1, 0] = -M12 / det
+    out[1, 1] = M11 / det
+
+
+@numba.njit(cache=True)
+def _arm_dist(t, p, out):
+    out[0] = 0.5 * math.sin(0.5 * t)
+    out[1] = 0.3
+
+
+def test_user_nonlinear_compiled_plant_two_link_arm():
+    prm = np.array([1.0, 0.8, 0.5, 0.4, 9.81])
+    arm = AffinePlant(2, _arm_f0, _arm_G0, _arm_dist, prm, prm, np.zeros(1), delta_bound=0.25, name="arm")
+    assert arm.compiled
+    r = simulate(arm, SYNC, None, [0.8, -0.5], [0.0, 0.0], T=10.0, dt=1e-4, save_every=10)
+    assert r.success
+    st = relative_settling_times(r, 1e-3)
+    assert np.all(st < 10) and sync_spread(st) <= 10 * r.dt * r.save_every
+
+
+@numba.njit(cache=True)
+def _fading_G0(x1, x2, t, p, out):
+    g = max(0.0, 1.0 - t)
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = g if i == j else 0.0
+
+
+def test_singular_G0_stops_with_status():
+    base = table2_plant()
+    plant = AffinePlant(3, base.f0, _fading_G0, base.disturbance, base.f0_params, np.zeros(1),
+                        base.disturbance_params)
+    r = simulate(plant, SYNC, None, [1, 2, 3], [0, 0, 0], T=3.0, dt=1e-3)
+    assert r.status == "singular_G0"
+    assert r.t_fail == pytest.approx(1.0, abs=2e-3)
+    assert "G0 is singular at t = 1" in r.message
+    assert np.all(np.isfinite(r.x1))
+    assert r.t[-1] < 1.0 + 1e-9
+
+
+def test_divergence_stops_and_says_when():
+    # x'' = x^3 (open loop) blows up in finite time
+    plant = AffinePlant.from_functions(1, lambda x1, x2, t: x1**3, lambda x1, x2, t: np.eye(1))
+    r = simulate(plant, ZeroInput(), None, [2.0], [0.0], T=10.0, dt=1e-3)
+    assert r.status == "diverged"
+    assert 0.5 < r.t_fail < 1.5
+    assert "non-finite" in r.message and f"{r.t_fail:.6g}" in r.message
+    assert np.all(np.isfinite(r.x1))
+
+
+@pytest.mark.parametrize("n", [1, 2, 6])
+def test_any_dimension(n):
+    rng = np.random.default_rng(n)
+    G = np.eye(n) * 2 + 0.2 * rng.normal(size=(n, n))
+    dist = SinusoidalDisturbance(rng.normal(size=n), rng.uniform(0, 1, n), rng.uniform(0, 0.2, n), np.zeros(n))
+    plant = linear_plant(A1=rng.normal(size=(n, n)), G0=G, disturbance=dist)
+    x1 = rng.uniform(-3, 3, n)
+    for ctrl in (SYNC, EW):
+        r = simulate(plant, ctrl, None, x1, np.zeros(n), T=10.0, dt=1e-4, save_every=10)
+        assert r.success
+        assert np.all(settling_times(r.t, r.x1, 1e-4) < 9)
+
+
+def test_npz_round_trip(tmp_path):
+    r = simulate(None, EW, None, [1, 2, 3], [0, 0, 0], T=0.5, dt=1e-3)
+    path = tmp_path / "run.npz"
+    r.save(path)
+    q = SimulationResult.load(path)
+    for k in SimulationResult._ARRAYS:
+        np.testing.assert_array_equal(getattr(q, k), getattr(r, k))
+    for k in ("status", "message", "dt", "method", "save_every", "controller", "meta"):
+        assert getattr(q, k) == getattr(r, k)
+    assert math.isnan(q.t_fail)
+
+
+def test_default_observer_initial_state_and_saving():
+    r = simulate(None, SYNC, None, [1, 2, 3], [0.5, 0, 0], T=0.1, dt=1e-3, save_every=7)
+    np.testing.assert_array_equal(r.z0[0], [0.5, 0, 0])
+    np.testing.assert_array_equal(r.z1[0], 0)
+    assert r.t[-1] == pytest.approx(0.1) and r.t[1] == pytest.approx(0.007)
+    # energy is exact for the held control
+    assert r.energy[-1] == pytest.approx(np.sum(simulate(None, SYNC, None, [1, 2, 3], [0.5, 0, 0], T=0.1, dt=1e-3).u[:-1] ** 2) * 1e-3)
+
+
+@pytest.mark.parametrize("kw,exc,msg", [
+    (dict(x1_0=[1, 2]), ValueError, r"x1_0 must have shape \(3,\)"),
+    (dict(x2_0=[0, np.nan, 0]), ValueError, "x2_0 must be finite"),
+    (dict(x1_0=["a", 1, 2]), TypeError, "x1_0 must be an array of numbers"),
+    (dict(dt=0.0), ValueError, "dt must be finite and > 0"),
+    (dict(T=-1.0), ValueError, "T must be finite and > 0"),
+    (dict(dt=2.0, T=1.0), ValueError, "dt = 2.0 must not exceed T"),
+    (dict(T=1.0, dt=0.3), ValueError, "integer multiple"),
+    (dict(method="rk45"), ValueError, "method must be one of"),
+    (dict(save_every=0), ValueError, "save_every"),
+    (dict(controller="pid"), ValueError, "controller must be one of"),
+    (dict(observer=3), TypeError, "observer must be"),
+    (dict(z1_0=[0, 0]), ValueError, r"z1_0 must have shape"),
+])
+def test_bad_input(kw, exc, msg):
+    args = dict(plant=None, controller="sync", observer=None, x1_0=[1, 2, 3], x2_0=[0, 0, 0], T=1.0, dt=1e-3)
+    args.update(kw)
+    with pytest.raises(exc, match=msg):
+        simulate(args.pop("plant"), args.pop("controller"), args.pop("observer"), args.pop("x1_0"),
+                 args.pop("x2_0"), **args)
