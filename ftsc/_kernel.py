@@ -1,9 +1,7 @@
 """The one simulator kernel: zero-order-hold control, fixed-step integration.
 
-Single-trajectory and batch simulators both advance a trajectory with
-:func:`_controls` (sample the controller) and :func:`_advance` (integrate plant
-and observer over one step with the control held).  The state of a trajectory is
-one vector ``y = [x1, x2, z0, z1]`` of length 4n.
+Single-trajectory and batch simulators both run a trajectory with :func:`_run`;
+the state of a trajectory is a (4, n) array with rows x1, x2, z0, z1.
 
 Plant functions and the control law are passed in as arguments (Numba
 first-class dispatchers), so user plants compile into the same loop.  For plain
@@ -38,6 +36,24 @@ def _solve_neg(G, v, u, LU):
     (a pivot below 1e-13 times the largest entry) or not finite.
     """
     n = v.shape[0]
+    diagonal = True
+    for i in range(n):
+        for j in range(n):
+            if i != j and G[i, j] != 0.0:
+                diagonal = False
+    if diagonal:
+        gmax = 0.0
+        for i in range(n):
+            a = abs(G[i, i])
+            if not (a <= 1e300):
+                return False
+            if a > gmax:
+                gmax = a
+        for i in range(n):
+            if not (abs(G[i, i]) > _SINGULAR_RTOL * gmax):
+                return False
+            u[i] = -v[i] / G[i, i]
+        return True
     gmax = 0.0
     for i in range(n):
         u[i] = -v[i]
@@ -85,79 +101,64 @@ def _solve_neg(G, v, u, LU):
 
 
 @njit
-def _controls(f0, f0p, G0, g0p, dist, dp, law, cp, use_obs, y, t, n, fv, G, d, v, u, LU):
-    """Sample the plant functions and the controller at (y, t); writes u. False if G0 singular."""
-    x1 = y[0:n]
-    x2 = y[n:2 * n]
-    f0(x1, x2, t, f0p, fv)
-    G0(x1, x2, t, g0p, G)
-    dist(t, dp, d)
-    if use_obs:
-        law(x1, x2, y[3 * n:4 * n], fv, cp, v)
-    else:
-        law(x1, x2, d, fv, cp, v)  # ideal estimate: the true Delta
-    return _solve_neg(G, v, u, LU)
+def _deriv(x1, x2, z0, z1, fv, G, d, u, og, known, dy):
+    """d/dt [x1, x2, z0, z1] of plant (7) and observer (13), into the rows of dy (4, n).
 
-
-@njit
-def _deriv(f0, f0p, G0, g0p, dist, dp, og, y, t, u, n, evaluate, fv, G, d, known, dy):
-    """dy/dt of plant (7) and observer (13) with u held; f0/G0/Delta re-sampled if ``evaluate``."""
-    x1 = y[0:n]
-    x2 = y[n:2 * n]
-    if evaluate:
-        f0(x1, x2, t, f0p, fv)
-        G0(x1, x2, t, g0p, G)
-        dist(t, dp, d)
+    fv = f0, G = G0 and d = Delta sampled at the same (x, t); u is the held control.
+    """
+    n = x1.shape[0]
     for i in range(n):
         acc = fv[i]
         for j in range(n):
             acc += G[i, j] * u[j]
         known[i] = acc
-        dy[i] = x2[i]
-        dy[n + i] = acc + d[i]
-    _observer_rhs(y[2 * n:3 * n], y[3 * n:4 * n], x2, known, og, dy[2 * n:3 * n], dy[3 * n:4 * n])
+        dy[0, i] = x2[i]
+        dy[1, i] = acc + d[i]
+    _observer_rhs(z0, z1, x2, known, og, dy[2], dy[3])
 
 
 @njit
-def _advance(f0, f0p, G0, g0p, dist, dp, og, y, t, dt, u, n, method, fv, G, d, known, k1, k2, k3, k4, ytmp):
-    """Advance y by one step dt with u held (f0, G0, Delta at (y, t) already in fv, G, d)."""
-    m = 4 * n
-    _deriv(f0, f0p, G0, g0p, dist, dp, og, y, t, u, n, False, fv, G, d, known, k1)
-    if method == 0:
-        for i in range(m):
-            y[i] += dt * k1[i]
-        return
-    h2 = 0.5 * dt
-    for i in range(m):
-        ytmp[i] = y[i] + h2 * k1[i]
-    _deriv(f0, f0p, G0, g0p, dist, dp, og, ytmp, t + h2, u, n, True, fv, G, d, known, k2)
-    for i in range(m):
-        ytmp[i] = y[i] + h2 * k2[i]
-    _deriv(f0, f0p, G0, g0p, dist, dp, og, ytmp, t + h2, u, n, True, fv, G, d, known, k3)
-    for i in range(m):
-        ytmp[i] = y[i] + dt * k3[i]
-    _deriv(f0, f0p, G0, g0p, dist, dp, og, ytmp, t + dt, u, n, True, fv, G, d, known, k4)
-    for i in range(m):
-        y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-
-
-@njit
-def _finite(y):
-    for i in range(y.shape[0]):
-        if not (abs(y[i]) <= 1e300):
+def _finite(a):
+    for i in range(a.shape[0]):
+        if not (abs(a[i]) <= 1e300):
             return False
     return True
 
 
 @njit
+def _finite2(a):
+    for r in range(a.shape[0]):
+        for i in range(a.shape[1]):
+            if not (abs(a[r, i]) <= 1e300):
+                return False
+    return True
+
+
+@njit
 def _run(f0, f0p, G0, g0p, dist, dp, law, cp, og, use_obs, y0, dt, nsteps, method, save_k,
-         T_out, Y_out, U_out, D_out, E_out, L_out):
-    """Simulate one trajectory; save at the step indices ``save_k`` (increasing, last = nsteps).
+         T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars):
+    """Simulate one trajectory: the single loop behind every simulator in ftsc.
+
+    Zero-order hold: at each step the plant functions and the law are sampled at
+    (x, t_k), u = -G0^-1 v is held, and [x1, x2, z0, z1] advance by Euler
+    (method 0) or RK4 (method 1).  The plant functions and the law are called
+    here directly (not through helpers) so Numba compiles them into the loop.
+
+    ``y0`` is (4, n): rows x1, x2, z0, z1.  Saves at the step indices ``save_k``
+    (increasing) into ``T_out``, ``Y_out`` (n_saved, 4, n), ``U_out``, ``D_out``,
+    ``E_out``, ``L_out``.  Online metrics (for runs that save nothing):
+    ``last_above[i]`` is the last step at which |x1_i| > tol[i] (-1 if never),
+    ``last_above[n]`` the last step at which ||z1 - Delta|| > obs_tol;
+    ``out_scalars`` receives [energy, path length] at the end.
 
     Returns ``(status, k, n_saved)``: k is the step at which a failure happened.
     """
-    n = y0.shape[0] // 4
-    y = y0.copy()
+    n = y0.shape[1]
+    Y = y0.copy()
+    x1 = Y[0]
+    x2 = Y[1]
+    z0 = Y[2]
+    z1 = Y[3]
     fv = np.empty(n)
     G = np.empty((n, n))
     LU = np.empty((n, n))
@@ -165,28 +166,48 @@ def _run(f0, f0p, G0, g0p, dist, dp, law, cp, og, use_obs, y0, dt, nsteps, metho
     v = np.empty(n)
     u = np.empty(n)
     known = np.empty(n)
-    k1 = np.empty(4 * n)
-    k2 = np.empty(4 * n)
-    k3 = np.empty(4 * n)
-    k4 = np.empty(4 * n)
-    ytmp = np.empty(4 * n)
+    K = np.empty((4, 4, n))
+    Yt = np.empty((4, n))
+    nstages = 1 if method == 0 else 4
+    for i in range(n + 1):
+        last_above[i] = -1
     energy = 0.0
     length = 0.0
     j = 0
+    status = STATUS_SUCCESS
+    kfail = nsteps
     for k in range(nsteps + 1):
         t = k * dt
-        ok = _controls(f0, f0p, G0, g0p, dist, dp, law, cp, use_obs, y, t, n, fv, G, d, v, u, LU)
-        if not ok:
-            return STATUS_SINGULAR, k, j
+        # ---- sample and hold the controller
+        f0(x1, x2, t, f0p, fv)
+        G0(x1, x2, t, g0p, G)
+        dist(t, dp, d)
+        if use_obs:
+            law(x1, x2, z1, fv, cp, v)
+        else:
+            law(x1, x2, d, fv, cp, v)  # ideal estimate: the true Delta
+        if not _solve_neg(G, v, u, LU):
+            status = STATUS_SINGULAR
+            kfail = k
+            break
         if not _finite(u):
-            return STATUS_DIVERGED, k, j
+            status = STATUS_DIVERGED
+            kfail = k
+            break
+        # ---- online metrics and saving
+        ee = 0.0
+        for i in range(n):
+            if abs(x1[i]) > tol[i]:
+                last_above[i] = k
+            e = z1[i] - d[i]
+            ee += e * e
+        if ee > obs_tol * obs_tol:
+            last_above[n] = k
         if j < save_k.shape[0] and k == save_k[j]:
             T_out[j] = t
-            for i in range(4 * n):
-                Y_out[j, i] = y[i]
-            for i in range(n):
-                U_out[j, i] = u[i]
-                D_out[j, i] = d[i]
+            Y_out[j] = Y
+            U_out[j] = u
+            D_out[j] = d
             E_out[j] = energy
             L_out[j] = length
             j += 1
@@ -196,13 +217,36 @@ def _run(f0, f0p, G0, g0p, dist, dp, law, cp, og, use_obs, y0, dt, nsteps, metho
         vv = 0.0
         for i in range(n):
             uu += u[i] * u[i]
-            vv += y[n + i] * y[n + i]
+            vv += x2[i] * x2[i]
         energy += uu * dt
         length += math.sqrt(vv) * dt
-        _advance(f0, f0p, G0, g0p, dist, dp, og, y, t, dt, u, n, method, fv, G, d, known, k1, k2, k3, k4, ytmp)
-        if not _finite(y):
-            return STATUS_DIVERGED, k + 1, j
-    return STATUS_SUCCESS, nsteps, j
+        # ---- integrate plant and observer over [t, t + dt] with u held
+        _deriv(x1, x2, z0, z1, fv, G, d, u, og, known, K[0])
+        for s in range(1, nstages):
+            h = dt if s == 3 else 0.5 * dt
+            prev = K[s - 1]
+            for r in range(4):
+                for i in range(n):
+                    Yt[r, i] = Y[r, i] + h * prev[r, i]
+            f0(Yt[0], Yt[1], t + h, f0p, fv)
+            G0(Yt[0], Yt[1], t + h, g0p, G)
+            dist(t + h, dp, d)
+            _deriv(Yt[0], Yt[1], Yt[2], Yt[3], fv, G, d, u, og, known, K[s])
+        if nstages == 1:
+            for r in range(4):
+                for i in range(n):
+                    Y[r, i] += dt * K[0, r, i]
+        else:
+            for r in range(4):
+                for i in range(n):
+                    Y[r, i] += dt / 6.0 * (K[0, r, i] + 2.0 * K[1, r, i] + 2.0 * K[2, r, i] + K[3, r, i])
+        if not _finite2(Y):
+            status = STATUS_DIVERGED
+            kfail = k + 1
+            break
+    out_scalars[0] = energy
+    out_scalars[1] = length
+    return status, kfail, j
 
 
 def python_version(fn, _cache={}):
@@ -216,7 +260,7 @@ def python_version(fn, _cache={}):
     if name in _cache:
         return _cache[name]
     g = dict(fn.py_func.__globals__)
-    for helper in ("_controls", "_deriv", "_advance", "_run_one"):
+    for helper in ("_run",):
         if helper in fn.py_func.__code__.co_names:
             g[helper] = python_version(g[helper])
     py = types.FunctionType(fn.py_func.__code__, g, name, fn.py_func.__defaults__, fn.py_func.__closure__)

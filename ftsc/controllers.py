@@ -20,7 +20,7 @@ import numpy as np
 
 from ._jit import njit
 from .params import FTSCParams, ReachingLaw, SlidingManifold
-from .signs import _norm, _pow_norm, _sig
+from .signs import _abs_pow2, _norm, _pow_norm, _pow_norm2, _sig, _sign
 
 __all__ = [
     "SynchronizedController",
@@ -53,14 +53,15 @@ def elementwise_switching_constants(alpha1, beta1, p1, g1, eps):
 # ------------------------------------------------------------ synchronized
 
 
-@njit
+@njit(inline="always")
 def _rho2(x1, cp):
-    """(||x1||, rho2) with rho2 = a1 ||x1||^(p1-1) + b1 ||x1||^(g1-1) of (34) (0 at x1 = 0)."""
+    """(||x1||, r^(p1-1), r^(g1-1), rho2) with rho2 = a1 r^(p1-1) + b1 r^(g1-1) of (34) (0 at x1 = 0)."""
     r = _norm(x1)
-    return r, cp[0] * _pow_norm(r, cp[2]) + cp[1] * _pow_norm(r, cp[3])
+    ra, rb = _pow_norm2(r, cp[2], cp[3])
+    return r, ra, rb, cp[0] * ra + cp[1] * rb
 
 
-@njit
+@njit(inline="always")
 def _sync_coeffs(x1, x2, cp):
     """Switching manifold (29)-(30) as scalar coefficients.
 
@@ -76,7 +77,7 @@ def _sync_coeffs(x1, x2, cp):
     p1 = cp[2]
     g1 = cp[3]
     eps = cp[4]
-    r, rho2 = _rho2(x1, cp)  # (34)
+    r, ra, rb, rho2 = _rho2(x1, cp)  # (34)
     on = True
     for i in range(x1.shape[0]):
         if x2[i] + rho2 * x1[i] != 0.0:  # trigger s* of (32)
@@ -91,7 +92,7 @@ def _sync_coeffs(x1, x2, cp):
     for i in range(x1.shape[0]):
         xx += x1[i] * x2[i]
     if r > eps:
-        rho1 = a1 * (p1 - 1) * r ** (p1 - 3) + b1 * (g1 - 1) * r ** (g1 - 3)  # (33)
+        rho1 = (a1 * (p1 - 1) * ra + b1 * (g1 - 1) * rb) / (r * r)  # (33)
         return rho2, rho1 * xx, rho2, BRANCH_OUTER
     l1 = cp[5]
     l2 = cp[6]
@@ -116,7 +117,8 @@ def _sync_law(x1, x2, zhat, f0v, cp, v):
     rs = math.sqrt(ss)
     if not (rs > 1e-150 and rs < 1e150):
         rs = _norm(v)
-    k = a2 * _pow_norm(rs, p2) + b2 * _pow_norm(rs, g2)
+    pa, pb = _pow_norm2(rs, p2, g2)
+    k = a2 * pa + b2 * pb
     for i in range(n):
         v[i] = k * v[i] + ca * x1[i] + cb * x2[i] + f0v[i] + zhat[i]
 
@@ -137,7 +139,9 @@ def _ew_coeffs(x, y, cp):
     p1 = cp[2]
     g1 = cp[3]
     eps = cp[4]
-    s_out = a1 * _sig(x, p1) + b1 * _sig(x, g1)
+    xp, xg = _abs_pow2(x, p1, g1)             # |x|^p1, |x|^g1
+    sg = _sign(x)
+    s_out = sg * (a1 * xp + b1 * xg)
     if y + s_out == 0.0:
         # on the manifold: d/dt s_s = -(a1^2 p1 sig^{2p1-1} + b1^2 g1 sig^{2g1-1} + a1 b1 (p1+g1) sig^{p1+g1-1})
         d = -(a1 * a1 * p1 * _sig(x, 2 * p1 - 1) + b1 * b1 * g1 * _sig(x, 2 * g1 - 1)
@@ -145,7 +149,7 @@ def _ew_coeffs(x, y, cp):
         return s_out, d, BRANCH_ON_MANIFOLD
     ax = abs(x)
     if ax > eps:
-        return s_out, (a1 * p1 * ax ** (p1 - 1) + b1 * g1 * ax ** (g1 - 1)) * y, BRANCH_OUTER
+        return s_out, (a1 * p1 * xp + b1 * g1 * xg) / ax * y, BRANCH_OUTER
     l3 = cp[5]
     l4 = cp[6]
     return l3 * x + l4 * ax * x, l3 * y + 2.0 * l4 * ax * y, BRANCH_INNER
@@ -161,7 +165,8 @@ def _ew_law(x1, x2, zhat, f0v, cp, v):
     for i in range(x1.shape[0]):
         s_s, ds, _ = _ew_coeffs(x1[i], x2[i], cp)
         si = x2[i] + s_s
-        v[i] = a2 * _sig(si, p2) + b2 * _sig(si, g2) + ds + f0v[i] + zhat[i]
+        sp, sg = _abs_pow2(si, p2, g2)
+        v[i] = _sign(si) * (a2 * sp + b2 * sg) + ds + f0v[i] + zhat[i]
 
 
 @njit
@@ -246,7 +251,7 @@ class SynchronizedController(_Controller):
     def manifold_velocity(self, x1):
         """The x2 with s* = 0 exactly: ``-(a1 sig_n^p1(x1) + b1 sig_n^g1(x1))`` of (25)/(32)."""
         x1 = _vec("x1", x1)
-        _, rho2 = _rho2(x1, self.cp)
+        _, _, _, rho2 = _rho2(x1, self.cp)
         return -(rho2 * x1)
 
     def sliding_variable(self, x1, x2):

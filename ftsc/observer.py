@@ -15,6 +15,8 @@ References
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._jit import njit
@@ -37,7 +39,9 @@ def _observer_rhs(z0, z1, x2, known, og, dz0, dz1):
     lam = og[3]
     for i in range(z0.shape[0]):
         e = z0[i] - x2[i]
-        dz0[i] = -k1 * _sig(e, 0.5) - k2 * _sig(e, lam) + known[i] + z1[i]
+        ae = abs(e)
+        sq = math.sqrt(ae) if e >= 0.0 else -math.sqrt(ae)  # sig_c^(1/2)
+        dz0[i] = -k1 * sq - k2 * _sig(e, lam) + known[i] + z1[i]
         dz1[i] = -k3 * _sign(e)
 
 

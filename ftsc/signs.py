@@ -29,6 +29,9 @@ from ._jit import njit
 
 __all__ = ["sign_c", "sig_c", "sign_n", "sig_n"]
 
+# Note: r^a is evaluated as exp(a log r) where two powers of one r are needed
+# (_pow_norm2); its relative error is below |a log r| * 2.2e-16.
+
 _TINY = 1e-150  # below this (or above 1/_TINY) the sum of squares may under/overflow
 _HUGE = 1e150
 
@@ -53,7 +56,7 @@ def _sig(x, a):
     return -((-x) ** a)
 
 
-@njit
+@njit(inline="always")
 def _norm(v):
     """Euclidean norm of a 1-D array, safe from overflow and underflow."""
     n = v.shape[0]
@@ -81,6 +84,25 @@ def _pow_norm(r, a):
     if r == 0.0:
         return 0.0
     return r ** (a - 1.0)
+
+
+@njit
+def _pow_norm2(r, a, b):
+    """``(r^(a-1), r^(b-1))`` for r > 0 and (0, 0) for r = 0, sharing one logarithm."""
+    if r == 0.0:
+        return 0.0, 0.0
+    lr = math.log(r)
+    return math.exp((a - 1.0) * lr), math.exp((b - 1.0) * lr)
+
+
+@njit
+def _abs_pow2(x, a, b):
+    """``(|x|^a, |x|^b)`` sharing one logarithm; (0, 0) at x = 0 (a, b > 0)."""
+    ax = abs(x)
+    if ax == 0.0:
+        return 0.0, 0.0
+    lx = math.log(ax)
+    return math.exp(a * lx), math.exp(b * lx)
 
 
 @njit

@@ -213,19 +213,20 @@ def simulate(plant: AffinePlant | None = None, controller=None, observer=None, x
         save_k = np.append(save_k, N)
     ns = save_k.shape[0]
     T_out = np.empty(ns)
-    Y_out = np.empty((ns, 4 * n))
+    Y_out = np.empty((ns, 4, n))
     U_out = np.empty((ns, n))
     D_out = np.empty((ns, n))
     E_out = np.empty(ns)
     L_out = np.empty(ns)
-    y0 = np.concatenate([x1_0, x2_0, z0_0, z1_0])
+    y0 = np.stack([x1_0, x2_0, z0_0, z1_0])
     use_obs = observer is not False
     og = observer_gains_array(observer) if use_obs else np.array([0.0, 0.0, 0.0, 2.0])
     run = K._run if plant.compiled else K.python_version(K._run)
     status, kfail, nsaved = run(plant.f0, plant.f0_params, plant.G0, plant.G0_params,
                                 plant.disturbance, plant.disturbance_params,
                                 controller.law, controller.cp, og, use_obs, y0, dt, N, METHODS[method],
-                                save_k, T_out, Y_out, U_out, D_out, E_out, L_out)
+                                save_k, T_out, Y_out, U_out, D_out, E_out, L_out,
+                                np.full(n, np.inf), np.inf, np.empty(n + 1, np.int64), np.empty(2))
     status = int(status)
     t_fail = float("nan") if status == K.STATUS_SUCCESS else float(kfail) * dt
     msg = {K.STATUS_SUCCESS: f"reached T = {T:g} s in {N} steps of dt = {dt:g} s",
@@ -233,8 +234,8 @@ def simulate(plant: AffinePlant | None = None, controller=None, observer=None, x
            K.STATUS_SINGULAR: f"stopped: G0 is singular at t = {t_fail:.6g} s (step {kfail}); (7) needs G0 invertible"}[status]
     Y = Y_out[:nsaved]
     return SimulationResult(
-        t=T_out[:nsaved].copy(), x1=Y[:, :n].copy(), x2=Y[:, n:2 * n].copy(), z0=Y[:, 2 * n:3 * n].copy(),
-        z1=Y[:, 3 * n:].copy(), u=U_out[:nsaved].copy(), delta=D_out[:nsaved].copy(),
+        t=T_out[:nsaved].copy(), x1=Y[:, 0].copy(), x2=Y[:, 1].copy(), z0=Y[:, 2].copy(),
+        z1=Y[:, 3].copy(), u=U_out[:nsaved].copy(), delta=D_out[:nsaved].copy(),
         energy=E_out[:nsaved].copy(), path_length=L_out[:nsaved].copy(), status=_STATUS[status], message=msg,
         t_fail=t_fail, dt=dt, method=method, save_every=int(save_every), controller=controller.name,
         meta={"plant": plant.name, "n": n, "T": T, "observer": (None if not use_obs else
