@@ -1,17 +1,25 @@
 """The one simulator kernel: zero-order-hold control, fixed-step integration.
 
-Single-trajectory and batch simulators both run a trajectory with :func:`_run`;
-the state of a trajectory is a (4, n) array with rows x1, x2, z0, z1.
+Every simulation in ftsc runs the loop written once in :func:`_run_source`; the
+state of a trajectory is a (4, n) array with rows x1, x2, z0, z1.  The loop calls
+the plant functions and the control law by the global names ``F0``, ``G0F``,
+``DIST`` and ``LAW``:
 
-Plant functions and the control law are passed in as arguments (Numba
-first-class dispatchers), so user plants compile into the same loop.  For plain
-Python plant functions the same source runs uncompiled (:func:`python_version`).
+* :data:`run_builtin` binds them to the built-in plants and laws (selected by a
+  code in the first entry of each parameter array) and is compiled once and
+  cached on disk;
+* :func:`kernel_for` binds them to a user's functions: Numba-compiled ones give
+  a compiled loop (compiled on first use in each process; Numba cannot cache
+  code specialised on other jitted functions across processes), plain Python
+  ones run the same source in the interpreter.
 """
 
 from __future__ import annotations
 
 import math
 import types
+
+import numba
 
 import numpy as np
 
@@ -134,8 +142,7 @@ def _finite2(a):
     return True
 
 
-@njit
-def _run(f0, f0p, G0, g0p, dist, dp, law, cp, og, use_obs, y0, dt, nsteps, method, save_k,
+def _run_source(f0p, g0p, dp, cp, og, use_obs, y0, dt, nsteps, method, save_k,
          T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars):
     """Simulate one trajectory: the single loop behind every simulator in ftsc.
 
@@ -179,13 +186,13 @@ def _run(f0, f0p, G0, g0p, dist, dp, law, cp, og, use_obs, y0, dt, nsteps, metho
     for k in range(nsteps + 1):
         t = k * dt
         # ---- sample and hold the controller
-        f0(x1, x2, t, f0p, fv)
-        G0(x1, x2, t, g0p, G)
-        dist(t, dp, d)
+        F0(x1, x2, t, f0p, fv)
+        G0F(x1, x2, t, g0p, G)
+        DIST(t, dp, d)
         if use_obs:
-            law(x1, x2, z1, fv, cp, v)
+            LAW(x1, x2, z1, fv, cp, v)
         else:
-            law(x1, x2, d, fv, cp, v)  # ideal estimate: the true Delta
+            LAW(x1, x2, d, fv, cp, v)  # ideal estimate: the true Delta
         if not _solve_neg(G, v, u, LU):
             status = STATUS_SINGULAR
             kfail = k
@@ -228,9 +235,9 @@ def _run(f0, f0p, G0, g0p, dist, dp, law, cp, og, use_obs, y0, dt, nsteps, metho
             for r in range(4):
                 for i in range(n):
                     Yt[r, i] = Y[r, i] + h * prev[r, i]
-            f0(Yt[0], Yt[1], t + h, f0p, fv)
-            G0(Yt[0], Yt[1], t + h, g0p, G)
-            dist(t + h, dp, d)
+            F0(Yt[0], Yt[1], t + h, f0p, fv)
+            G0F(Yt[0], Yt[1], t + h, g0p, G)
+            DIST(t + h, dp, d)
             _deriv(Yt[0], Yt[1], Yt[2], Yt[3], fv, G, d, u, og, known, K[s])
         if nstages == 1:
             for r in range(4):
@@ -249,20 +256,82 @@ def _run(f0, f0p, G0, g0p, dist, dp, law, cp, og, use_obs, y0, dt, nsteps, metho
     return status, kfail, j
 
 
-def python_version(fn, _cache={}):
-    """The uncompiled source of a kernel function, calling uncompiled helpers.
+def _clone(fn, **bind):
+    g = dict(fn.__globals__)
+    g.update(bind)
+    return types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
 
-    Used for plants whose functions are plain Python: the very same loop runs in
-    the interpreter; compiled leaf laws (sign functions, observer, controller) are
-    still called, with arrays only.
+
+# ---------------------------------------------------------------- built-ins
+# Imported here (not at the top) to keep the plant/controller modules free of
+# kernel imports; they only hold laws and plant functions.
+from .controllers import BUILTIN_LAWS, _ew_law, _sync_law, _zero_law  # noqa: E402
+from .plants import BUILTIN_F0, BUILTIN_G0, BUILTIN_DIST, _const_G0, _diag_f0, _linear_f0, _sinusoid  # noqa: E402
+
+
+# The code of each built-in is the *last* entry of its parameter array; the
+# built-in functions index their parameters from the front, so the full array is
+# passed on unchanged (no slicing in the loop).
+
+
+@njit(inline="always")
+def _builtin_f0(x1, x2, t, p, out):
+    if p[p.shape[0] - 1] == 0.0:
+        _diag_f0(x1, x2, t, p, out)
+    else:
+        _linear_f0(x1, x2, t, p, out)
+
+
+@njit(inline="always")
+def _builtin_G0(x1, x2, t, p, out):
+    _const_G0(x1, x2, t, p, out)
+
+
+@njit(inline="always")
+def _builtin_dist(t, p, out):
+    _sinusoid(t, p, out)
+
+
+@njit(inline="always")
+def _builtin_law(x1, x2, zhat, f0v, cp, v):
+    code = cp[cp.shape[0] - 1]
+    if code == 0.0:
+        _sync_law(x1, x2, zhat, f0v, cp, v)
+    elif code == 1.0:
+        _ew_law(x1, x2, zhat, f0v, cp, v)
+    else:
+        _zero_law(x1, x2, zhat, f0v, cp, v)
+
+
+run_builtin = njit(_clone(_run_source, F0=_builtin_f0, G0F=_builtin_G0, DIST=_builtin_dist, LAW=_builtin_law))
+
+_KERNELS: dict = {}
+
+
+def is_builtin(plant, law) -> bool:
+    return (plant.f0 in BUILTIN_F0 and plant.G0 in BUILTIN_G0 and plant.disturbance in BUILTIN_DIST
+            and law in BUILTIN_LAWS)
+
+
+def kernel_for(plant, law):
+    """``(run, f0p, g0p, dp, law_code)``: the loop for this plant and law and how to pack parameters.
+
+    Built-in plant and law: the cached :data:`run_builtin`, with each parameter
+    array suffixed by its code.  Otherwise a variant bound to the user's
+    functions (compiled if they all are, else interpreted), memoised per process.
     """
-    name = fn.py_func.__name__
-    if name in _cache:
-        return _cache[name]
-    g = dict(fn.py_func.__globals__)
-    for helper in ("_run",):
-        if helper in fn.py_func.__code__.co_names:
-            g[helper] = python_version(g[helper])
-    py = types.FunctionType(fn.py_func.__code__, g, name, fn.py_func.__defaults__, fn.py_func.__closure__)
-    _cache[name] = py
-    return py
+    if is_builtin(plant, law):
+        return (run_builtin,
+                np.concatenate([plant.f0_params, [BUILTIN_F0[plant.f0]]]),
+                np.concatenate([plant.G0_params, [BUILTIN_G0[plant.G0]]]),
+                np.concatenate([plant.disturbance_params, [BUILTIN_DIST[plant.disturbance]]]),
+                BUILTIN_LAWS[law])
+    compiled = plant.compiled and isinstance(law, numba.core.registry.CPUDispatcher)
+    key = (plant.f0, plant.G0, plant.disturbance, law, compiled)
+    run = _KERNELS.get(key)
+    if run is None:
+        run = _clone(_run_source, F0=plant.f0, G0F=plant.G0, DIST=plant.disturbance, LAW=law)
+        if compiled:
+            run = numba.njit(error_model="numpy")(run)
+        _KERNELS[key] = run
+    return run, plant.f0_params, plant.G0_params, plant.disturbance_params, None

@@ -160,6 +160,20 @@ def _cmd_simulate(args) -> int:
     return 0 if res.success else 1
 
 
+# ------------------------------------------------------------- reproduce ----
+
+
+def _cmd_reproduce(args) -> int:
+    from .paper import ReproduceError, reproduce
+
+    formats = [f.strip() for f in args.formats.split(",") if f.strip()]
+    try:
+        reproduce(args.out, dt=args.dt, T=args.T, formats=formats, force=args.force)
+    except ReproduceError as e:
+        raise UsageError(str(e)) from None
+    return 0
+
+
 # ------------------------------------------------------------------ main ----
 
 
@@ -187,6 +201,15 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--json", action="store_true", help="print one JSON object")
     _add_param_flags(ps)
     ps.set_defaults(func=_cmd_simulate)
+
+    pr = sub.add_parser("reproduce", help="reproduce the paper's Section 4 (Figures 1-7, (49)-(50)) with a report")
+    pr.add_argument("--out", default="results/paper", help="output folder (default results/paper)")
+    pr.add_argument("--dt", type=_positive, default=1e-5, help="fixed step in s (default 1e-5)")
+    pr.add_argument("--T", type=_positive, default=20.0, help="horizon in s (default 20)")
+    pr.add_argument("--formats", default="png,pdf", help="figure formats, comma-separated (png, pdf, svg)")
+    pr.add_argument("--force", action="store_true",
+                    help="replace --out even if it holds something other than a previous reproduction")
+    pr.set_defaults(func=_cmd_reproduce)
 
     return parser
 

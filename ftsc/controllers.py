@@ -176,6 +176,10 @@ def _zero_law(x1, x2, zhat, f0v, cp, v):
         v[i] = 0.0
 
 
+#: built-in laws and their codes in the cached kernel (see ftsc._kernel)
+BUILTIN_LAWS = {_sync_law: 0.0, _ew_law: 1.0, _zero_law: 2.0}
+
+
 # ------------------------------------------------------------ classes
 
 

@@ -81,6 +81,12 @@ def _sinusoid(t, p, out):
         out[i] = p[i] + (a * math.sin(p[2 * n + i] * t + p[3 * n + i]) if a != 0.0 else 0.0)
 
 
+#: built-in plant functions and their codes in the cached kernel (see ftsc._kernel)
+BUILTIN_F0 = {_diag_f0: 0.0, _linear_f0: 1.0}
+BUILTIN_G0 = {_const_G0: 0.0}
+BUILTIN_DIST = {_sinusoid: 0.0}
+
+
 def is_compiled(f) -> bool:
     """True for a ``numba.njit`` function (runs inside the compiled simulator)."""
     return isinstance(f, CPUDispatcher)

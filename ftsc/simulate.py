@@ -85,12 +85,12 @@ class SimulationResult:
     _ARRAYS = ("t", "x1", "x2", "z0", "z1", "u", "delta", "energy", "path_length")
 
     def save(self, path) -> None:
-        """Save to ``.npz`` (arrays plus a JSON header; no pickles)."""
+        """Save to a compressed ``.npz`` (arrays plus a JSON header; lossless, no pickles)."""
         header = {k: getattr(self, k) for k in ("status", "message", "t_fail", "dt", "method",
                                                  "save_every", "controller", "meta")}
         header["format_version"] = _FORMAT_VERSION
         header["t_fail"] = None if math.isnan(self.t_fail) else self.t_fail
-        np.savez(path, header=np.array(json.dumps(header)), **{k: getattr(self, k) for k in self._ARRAYS})
+        np.savez_compressed(path, header=np.array(json.dumps(header)), **{k: getattr(self, k) for k in self._ARRAYS})
 
     @classmethod
     def load(cls, path) -> "SimulationResult":
@@ -221,10 +221,9 @@ def simulate(plant: AffinePlant | None = None, controller=None, observer=None, x
     y0 = np.stack([x1_0, x2_0, z0_0, z1_0])
     use_obs = observer is not False
     og = observer_gains_array(observer) if use_obs else np.array([0.0, 0.0, 0.0, 2.0])
-    run = K._run if plant.compiled else K.python_version(K._run)
-    status, kfail, nsaved = run(plant.f0, plant.f0_params, plant.G0, plant.G0_params,
-                                plant.disturbance, plant.disturbance_params,
-                                controller.law, controller.cp, og, use_obs, y0, dt, N, METHODS[method],
+    run, f0p, g0p, dp, code = K.kernel_for(plant, controller.law)
+    cp = controller.cp if code is None else np.concatenate([controller.cp, [code]])
+    status, kfail, nsaved = run(f0p, g0p, dp, cp, og, use_obs, y0, dt, N, METHODS[method],
                                 save_k, T_out, Y_out, U_out, D_out, E_out, L_out,
                                 np.full(n, np.inf), np.inf, np.empty(n + 1, np.int64), np.empty(2))
     status = int(status)
