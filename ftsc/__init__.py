@@ -23,6 +23,11 @@ from .params import (
     table2,
 )
 from .signs import sig_c, sig_n, sign_c, sign_n
+from .observer import observer_rhs
+from .controllers import ElementwiseController, SynchronizedController, ZeroInput
+from .plants import AffinePlant, SinusoidalDisturbance, linear_plant, table2_disturbance, table2_plant
+from .simulate import SimulationResult, simulate
+from . import metrics
 
 __version__ = "0.1.0"
 
@@ -32,5 +37,8 @@ __all__ = [
     "ObserverBound", "ControllerBound", "ClassicalControllerBound",
     "ObserverGains", "SlidingManifold", "ReachingLaw", "DisturbanceBounds", "FTSCParams",
     "table2", "TABLE2_SIGMA",
+    "observer_rhs", "SynchronizedController", "ElementwiseController", "ZeroInput",
+    "AffinePlant", "SinusoidalDisturbance", "linear_plant", "table2_plant", "table2_disturbance",
+    "simulate", "SimulationResult", "metrics",
     "__version__",
 ]
