@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from ._jit import njit, prange
-from .observer import _observer_rhs
+from .observer import _observer_component
 
 STATUS_SUCCESS = 0
 STATUS_DIVERGED = 1
@@ -36,7 +36,7 @@ METHOD_RK4 = 1
 _SINGULAR_RTOL = 1e-13
 
 
-@njit
+@njit(inline="always")
 def _solve_neg(G, v, u, LU):
     """Solve ``G u = -v`` by Gaussian elimination with partial pivoting.
 
@@ -108,24 +108,28 @@ def _solve_neg(G, v, u, LU):
     return True
 
 
-@njit
-def _deriv(x1, x2, z0, z1, fv, G, d, u, og, known, dy):
-    """d/dt [x1, x2, z0, z1] of plant (7) and observer (13), into the rows of dy (4, n).
+@njit(inline="always")
+def _deriv(Ys, s_in, fv, G, d, u, og, K, s_out):
+    """d/dt [x1, x2, z0, z1] of plant (7) and observer (13) with u held.
 
-    fv = f0, G = G0 and d = Delta sampled at the same (x, t); u is the held control.
+    Reads the state ``Ys[s_in]`` (rows x1, x2, z0, z1), writes ``K[s_out]``;
+    fv = f0, G = G0 and d = Delta sampled at that state.  Element-wise, so no
+    array views are created in the loop.
     """
-    n = x1.shape[0]
+    n = fv.shape[0]
     for i in range(n):
         acc = fv[i]
         for j in range(n):
             acc += G[i, j] * u[j]
-        known[i] = acc
-        dy[0, i] = x2[i]
-        dy[1, i] = acc + d[i]
-    _observer_rhs(z0, z1, x2, known, og, dy[2], dy[3])
+        x2i = Ys[s_in, 1, i]
+        K[s_out, 0, i] = x2i
+        K[s_out, 1, i] = acc + d[i]
+        dz0, dz1 = _observer_component(Ys[s_in, 2, i] - x2i, Ys[s_in, 3, i], acc, og[0], og[1], og[2], og[3])
+        K[s_out, 2, i] = dz0
+        K[s_out, 3, i] = dz1
 
 
-@njit
+@njit(inline="always")
 def _finite(a):
     for i in range(a.shape[0]):
         if not (abs(a[i]) <= 1e300):
@@ -133,7 +137,7 @@ def _finite(a):
     return True
 
 
-@njit
+@njit(inline="always")
 def _finite2(a):
     for r in range(a.shape[0]):
         for i in range(a.shape[1]):
@@ -161,20 +165,22 @@ def _run_source(f0p, g0p, dp, cp, og, use_obs, y0, dt, nsteps, method, save_k,
     Returns ``(status, k, n_saved)``: k is the step at which a failure happened.
     """
     n = y0.shape[1]
-    Y = y0.copy()
-    x1 = Y[0]
-    x2 = Y[1]
-    z0 = Y[2]
-    z1 = Y[3]
+    # YS[0] is the state, YS[1] the RK4 stage state; the row views are made once, here
+    YS = np.empty((2, 4, n))
+    YS[0] = y0
+    Y = YS[0]
+    x1 = YS[0, 0]
+    x2 = YS[0, 1]
+    z1 = YS[0, 3]
+    yt1 = YS[1, 0]
+    yt2 = YS[1, 1]
     fv = np.empty(n)
     G = np.empty((n, n))
     LU = np.empty((n, n))
     d = np.empty(n)
     v = np.empty(n)
     u = np.empty(n)
-    known = np.empty(n)
     K = np.empty((4, 4, n))
-    Yt = np.empty((4, n))
     nstages = 1 if method == 0 else 4
     for i in range(n + 1):
         last_above[i] = -1
@@ -228,25 +234,24 @@ def _run_source(f0p, g0p, dp, cp, og, use_obs, y0, dt, nsteps, method, save_k,
         energy += uu * dt
         length += math.sqrt(vv) * dt
         # ---- integrate plant and observer over [t, t + dt] with u held
-        _deriv(x1, x2, z0, z1, fv, G, d, u, og, known, K[0])
+        _deriv(YS, 0, fv, G, d, u, og, K, 0)
         for s in range(1, nstages):
             h = dt if s == 3 else 0.5 * dt
-            prev = K[s - 1]
             for r in range(4):
                 for i in range(n):
-                    Yt[r, i] = Y[r, i] + h * prev[r, i]
-            F0(Yt[0], Yt[1], t + h, f0p, fv)
-            G0F(Yt[0], Yt[1], t + h, g0p, G)
+                    YS[1, r, i] = YS[0, r, i] + h * K[s - 1, r, i]
+            F0(yt1, yt2, t + h, f0p, fv)
+            G0F(yt1, yt2, t + h, g0p, G)
             DIST(t + h, dp, d)
-            _deriv(Yt[0], Yt[1], Yt[2], Yt[3], fv, G, d, u, og, known, K[s])
+            _deriv(YS, 1, fv, G, d, u, og, K, s)
         if nstages == 1:
             for r in range(4):
                 for i in range(n):
-                    Y[r, i] += dt * K[0, r, i]
+                    YS[0, r, i] += dt * K[0, r, i]
         else:
             for r in range(4):
                 for i in range(n):
-                    Y[r, i] += dt / 6.0 * (K[0, r, i] + 2.0 * K[1, r, i] + 2.0 * K[2, r, i] + K[3, r, i])
+                    YS[0, r, i] += dt / 6.0 * (K[0, r, i] + 2.0 * K[1, r, i] + 2.0 * K[2, r, i] + K[3, r, i])
         if not _finite2(Y):
             status = STATUS_DIVERGED
             kfail = k + 1

@@ -174,6 +174,83 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------ montecarlo ----
+
+
+def _pos_int(text):
+    try:
+        v = int(str(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return v
+
+
+def _nonneg_int(text):
+    try:
+        v = int(str(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return v
+
+
+def _cmd_montecarlo(args) -> int:
+    from . import montecarlo as mc
+
+    params = _params_from(args)
+    if args.dt > args.T:
+        raise UsageError(f"--dt {args.dt:g} must not exceed --T {args.T:g}")
+    if (args.radius is None) == (args.sweep is None):
+        raise UsageError("give exactly one of --radius R or --sweep R1,R2,...")
+    if args.sweep and min(args.sweep) <= 0:
+        raise UsageError(f"--sweep radii must be > 0, got {args.sweep}")
+    quiet = args.json and not args.progress
+    progress = None if quiet else sys.stderr
+    kw = dict(controller=args.controller, params=params, T=args.T, dt=args.dt, seed=args.seed,
+              sphere=args.sphere, x2_radius=args.x2_radius, tol=args.tol, bound=args.bound,
+              chunk=args.chunk, progress=progress)
+    if args.sweep:
+        rows = mc.radius_sweep(args.sweep, args.n, **kw)
+        out = {"sweep": rows}
+        if args.out:
+            from pathlib import Path
+            import matplotlib.pyplot as plt
+            Path(args.out).mkdir(parents=True, exist_ok=True)
+            (Path(args.out) / "sweep.json").write_text(json.dumps(out, indent=2) + "\n")
+            fig = mc.plot_sweep(rows)
+            fig.savefig(Path(args.out) / "sweep.png", dpi=150)
+            plt.close(fig)
+        if args.json:
+            print(json.dumps(out))
+        else:
+            for r in rows:
+                print(f"R = {r['radius']:>10g}: worst settling time {r['max_settling_time']} s, "
+                      f"tightness {r['tightness']:.4f}, violations {r['violations']}, diverged {r['diverged']}")
+        return 0
+    res = mc.run_montecarlo(args.n, args.radius, **kw)
+    s = res.summary()
+    if args.out:
+        mc.write_outputs(args.out, res, s)
+        s["out"] = str(args.out)
+    if args.json:
+        print(json.dumps(s))
+    else:
+        print(f"{s['n']} trajectories, {args.controller} controller, radius {args.radius:g}, dt {args.dt:g}, T {args.T:g}")
+        print(f"settling time at tol {args.tol:g}: max {s['max_settling_time']} s, "
+              + ", ".join(f"{k} {v:.4f}" for k, v in s["quantiles"].items()))
+        print(f"T_c (37) = {s['T_c']:.4f} s, T_c-bar (50) = {s['T_c_classical']:.4f} s; "
+              f"tightness max/T_c = {s['tightness']}")
+        print(f"violations of the bound {s['bound']:.4f} s: {s['violations']}; diverged: {s['diverged']}")
+        for v in s["violation_list"][:10]:
+            print(f"  violation: trajectory {v['index']} x1(0) = {v['x1_0']} settles at {v['settling_time']}")
+        if args.out:
+            print(f"wrote {args.out}/montecarlo.json and montecarlo_hist.png")
+    return 0
+
+
 # ------------------------------------------------------------------ main ----
 
 
@@ -210,6 +287,25 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--force", action="store_true",
                     help="replace --out even if it holds something other than a previous reproduction")
     pr.set_defaults(func=_cmd_reproduce)
+
+    pm = sub.add_parser("montecarlo", help="Monte Carlo certification of the settling-time bound T_c (37)")
+    pm.add_argument("--n", type=_pos_int, required=True, help="number of trajectories")
+    pm.add_argument("--radius", type=_positive, default=None, help="radius R of the initial states")
+    pm.add_argument("--sweep", type=_vector, default=None, help="radii for a sweep, e.g. 1,10,100,1000")
+    pm.add_argument("--controller", choices=["sync", "elementwise"], default="sync")
+    pm.add_argument("--T", type=_positive, default=10.0)
+    pm.add_argument("--dt", type=_positive, default=1e-4)
+    pm.add_argument("--tol", type=_positive, default=1e-4)
+    pm.add_argument("--seed", type=_nonneg_int, default=0)
+    pm.add_argument("--sphere", action="store_true", help="sample on the sphere instead of in the ball")
+    pm.add_argument("--x2-radius", dest="x2_radius", type=_num, default=None, help="radius for x2(0) (default R)")
+    pm.add_argument("--bound", type=_positive, default=None, help="bound to check (default T_c of (37))")
+    pm.add_argument("--chunk", type=_pos_int, default=1000, help="trajectories per chunk")
+    pm.add_argument("--out", default=None, help="folder for montecarlo.json and the histogram")
+    pm.add_argument("--json", action="store_true", help="print one JSON object")
+    pm.add_argument("--progress", action="store_true", help="show progress even with --json")
+    _add_param_flags(pm)
+    pm.set_defaults(func=_cmd_montecarlo)
 
     return parser
 

@@ -100,7 +100,7 @@ def _sync_coeffs(x1, x2, cp):
     return l1 + l2 * r3, 3.0 * l2 * r * xx, l1 + l2 * r3, BRANCH_INNER
 
 
-@njit
+@njit(inline="always")
 def _sync_law(x1, x2, zhat, f0v, cp, v):
     """Synchronized controller (28): v = a2 sig_n^p2(s) + b2 sig_n^g2(s) + ds_s/dt + f0 + zhat."""
     cs, ca, cb, _ = _sync_coeffs(x1, x2, cp)
@@ -155,7 +155,7 @@ def _ew_coeffs(x, y, cp):
     return l3 * x + l4 * ax * x, l3 * y + 2.0 * l4 * ax * y, BRANCH_INNER
 
 
-@njit
+@njit(inline="always")
 def _ew_law(x1, x2, zhat, f0v, cp, v):
     """Element-wise controller (44): v_i = a2 sig_c^p2(s_i) + b2 sig_c^g2(s_i) + ds_s_i + f0_i + zhat_i."""
     a2 = cp[7]
@@ -169,7 +169,7 @@ def _ew_law(x1, x2, zhat, f0v, cp, v):
         v[i] = _sign(si) * (a2 * sp + b2 * sg) + ds + f0v[i] + zhat[i]
 
 
-@njit
+@njit(inline="always")
 def _zero_law(x1, x2, zhat, f0v, cp, v):
     """u = 0 (open loop)."""
     for i in range(x1.shape[0]):

@@ -27,22 +27,24 @@ __all__ = ["observer_rhs", "observer_gains_array"]
 
 
 @njit
+def _observer_component(e, z1, known, k1, k2, k3, lam):
+    """One component of (13): returns (dz0/dt, dz1/dt) for the output error e = z0 - x2."""
+    ae = abs(e)
+    sq = math.sqrt(ae)
+    if e < 0.0:
+        sq = -sq
+    return -k1 * sq - k2 * _sig(e, lam) + known + z1, -k3 * _sign(e)
+
+
+@njit
 def _observer_rhs(z0, z1, x2, known, og, dz0, dz1):
     """Right-hand side of (13) in place.
 
     ``known`` is the known part ``f0 + G0 u`` of the x2 dynamics; ``og`` is
     ``[k1, k2, k3, lam]``.
     """
-    k1 = og[0]
-    k2 = og[1]
-    k3 = og[2]
-    lam = og[3]
     for i in range(z0.shape[0]):
-        e = z0[i] - x2[i]
-        ae = abs(e)
-        sq = math.sqrt(ae) if e >= 0.0 else -math.sqrt(ae)  # sig_c^(1/2)
-        dz0[i] = -k1 * sq - k2 * _sig(e, lam) + known[i] + z1[i]
-        dz1[i] = -k3 * _sign(e)
+        dz0[i], dz1[i] = _observer_component(z0[i] - x2[i], z1[i], known[i], og[0], og[1], og[2], og[3])
 
 
 def observer_gains_array(gains: ObserverGains) -> np.ndarray:
