@@ -1,0 +1,228 @@
+"""Benchmarks of ftsc against the usual tools (run by `make bench`).
+
+Prints a table and writes benchmarks/results.json.  All numbers are measured in
+this run on this machine; timings are the best of several repeats.  The paper
+loop is the Table 2 plant with observer (13) and the synchronized controller (28),
+x1(0) = (1, 2, 3), x2(0) = 0.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import ftsc
+from ftsc.batch import simulate_batch
+from ftsc.controllers import SynchronizedController
+from ftsc.plants import table2_plant
+
+HERE = Path(__file__).resolve().parent
+X1 = np.array([1.0, 2.0, 3.0])
+X2 = np.zeros(3)
+P = ftsc.table2()
+CTRL = SynchronizedController.from_params(P)
+PLANT = table2_plant()
+CAP_S = float(os.environ.get("FTSC_BENCH_CAP_S", "20"))   # wall-time cap for the slow baselines
+T_CMP = 0.02                                                  # accuracy compared at this time
+
+
+def best(f, repeat=3):
+    out = None
+    tmin = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = f()
+        tmin = min(tmin, time.perf_counter() - t0)
+    return tmin, out
+
+
+def compile_time() -> float:
+    code = ("import time;t=time.perf_counter();import ftsc;"
+            "ftsc.simulate(x1_0=[1,2,3],x2_0=[0,0,0],T=1e-3,dt=1e-4);print(time.perf_counter()-t)")
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=d)
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    return float(r.stdout.strip().splitlines()[-1])
+
+
+def rhs_factory():
+    """Continuous-time closed loop y' = F(t, y) (law evaluated continuously) for the adaptive baselines."""
+    og = P.observer
+    plant = PLANT
+
+    def F(t, y):
+        x1, x2, z0, z1 = y[0:3], y[3:6], y[6:9], y[9:12]
+        f0 = plant.eval_f0(x1, x2, t)
+        G = plant.eval_G0(x1, x2, t)
+        u = CTRL.control(x1, x2, z1, f0, G)
+        known = f0 + G @ u
+        d = plant.eval_disturbance(t)
+        dz0, dz1 = ftsc.observer_rhs(z0, z1, x2, known, og)
+        return np.concatenate([x2, known + d, dz0, dz1])
+    return F
+
+
+class _Cap(Exception):
+    pass
+
+
+def bench_solve_ivp(T):
+    from scipy.integrate import solve_ivp
+
+    F = rhs_factory()
+    y0 = np.concatenate([X1, X2, X2, np.zeros(3)])
+    state = {"t": 0.0, "t0": time.perf_counter()}
+
+    def G(t, y):
+        if time.perf_counter() - state["t0"] > CAP_S:
+            raise _Cap
+        state["t"] = max(state["t"], t)
+        return F(t, y)
+
+    capped = False
+    t0 = time.perf_counter()
+    try:
+        sol = solve_ivp(G, (0.0, T), y0, method="RK45", rtol=1e-6, atol=1e-6, dense_output=True)
+        reached = T
+    except _Cap:
+        capped, reached, sol = True, state["t"], None
+    wall = time.perf_counter() - t0
+    x_cmp = sol.sol(T_CMP)[:3] if sol is not None else None
+    if x_cmp is None:  # accuracy from a short uncapped run
+        short = solve_ivp(F, (0.0, T_CMP), y0, method="RK45", rtol=1e-6, atol=1e-6)
+        x_cmp = short.y[:3, -1]
+    return {"wall_s": wall, "reached_s": reached, "capped": capped,
+            "extrapolated_s": wall * T / reached if reached > 0 else float("inf"), "x1_at_cmp": x_cmp}
+
+
+def bench_control(T_short):
+    import control as ct
+
+    F = rhs_factory()
+    sys_ = ct.nlsys(lambda t, x, u, params: F(t, x), None, inputs=0, states=12, outputs=12)
+    y0 = np.concatenate([X1, X2, X2, np.zeros(3)])
+    tp = np.linspace(0.0, T_short, 11)
+    t0 = time.perf_counter()
+    resp = ct.input_output_response(sys_, tp, 0, y0, solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-6})
+    wall = time.perf_counter() - t0
+    x = np.asarray(resp.states)
+    k = int(np.argmin(np.abs(tp - T_CMP)))
+    return {"wall_s": wall, "reached_s": T_short, "x1_at_cmp": x[:3, k]}
+
+
+def bench_numpy_loop(dt, steps):
+    """The same Euler/ZOH loop, one NumPy step at a time (no Numba)."""
+    og = P.observer
+    m, r = P.manifold, P.reaching
+    l1, l2 = CTRL.cp[5], CTRL.cp[6]
+    d = ftsc.table2_disturbance()
+    x1, x2, z0, z1 = X1.copy(), X2.copy(), X2.copy(), np.zeros(3)
+    G = 2.0 * np.eye(3)
+    sig = lambda x, a: np.sign(x) * np.abs(x) ** a
+    t0 = time.perf_counter()
+    for k in range(steps):
+        t = k * dt
+        f0 = 5.0 * x1
+        rr = np.linalg.norm(x1)
+        rho2 = m.alpha1 * rr ** (m.p1 - 1) + m.beta1 * rr ** (m.g1 - 1)
+        if rr > m.eps:
+            rho1 = m.alpha1 * (m.p1 - 1) * rr ** (m.p1 - 3) + m.beta1 * (m.g1 - 1) * rr ** (m.g1 - 3)
+            ss, dss = rho2 * x1, rho1 * x1 * (x1 @ x2) + rho2 * x2
+        else:
+            ss = (l1 + l2 * rr**3) * x1
+            dss = l1 * x2 + 3 * l2 * rr * x1 * (x1 @ x2) + l2 * rr**3 * x2
+        s = x2 + ss
+        rs = np.linalg.norm(s)
+        reach = (r.alpha2 * rs ** (r.p2 - 1) + r.beta2 * rs ** (r.g2 - 1)) * s if rs > 0 else 0 * s
+        u = -np.linalg.solve(G, reach + dss + f0 + z1)
+        known = f0 + G @ u
+        e = z0 - x2
+        dz0 = -og.k1 * sig(e, 0.5) - og.k2 * sig(e, og.lam) + known + z1
+        dz1 = -og.k3 * np.sign(e)
+        x1, x2, z0, z1 = x1 + dt * x2, x2 + dt * (known + d(t)), z0 + dt * dz0, z1 + dt * dz1
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "steps": steps, "x1": x1}
+
+
+def main():
+    res = {}
+    print("compile time (fresh cache) ...", flush=True)
+    res["compile_s"] = compile_time()
+
+    ftsc.simulate(PLANT, CTRL, P.observer, X1, X2, T=0.01, dt=1e-5)
+    N = 10**6
+    t_single, r = best(lambda: ftsc.simulate(PLANT, CTRL, P.observer, X1, X2, T=10.0, dt=1e-5, save_every=N))
+    res["single_ns_per_step"] = t_single / N * 1e9
+    res["single_10s_run_s"] = t_single
+
+    print("batch 1000 x 1e5 steps ...", flush=True)
+    rng = np.random.default_rng(0)
+    B, steps = 1000, 10**5
+    BX1 = rng.uniform(-10, 10, (B, 3))
+    simulate_batch(PLANT, CTRL, P.observer, BX1[:4], np.zeros((4, 3)), T=1e-3, dt=1e-4)
+    t_batch, _ = best(lambda: simulate_batch(PLANT, CTRL, P.observer, BX1, np.zeros((B, 3)), T=10.0, dt=1e-4),
+                      repeat=2)
+    res["batch_traj_steps_per_s"] = B * steps / t_batch
+    res["batch_wall_s"] = t_batch
+    res["cores"] = os.cpu_count()
+
+    print("reference (dt = 1e-6) ...", flush=True)
+    ref = ftsc.simulate(PLANT, CTRL, P.observer, X1, X2, T=T_CMP, dt=1e-6)
+    x_ref = ref.x1[-1]
+    own = ftsc.simulate(PLANT, CTRL, P.observer, X1, X2, T=T_CMP, dt=1e-5)
+    res["ftsc_error_at_cmp"] = float(np.abs(own.x1[-1] - x_ref).max())
+
+    print(f"solve_ivp RK45 rtol=atol=1e-6 (capped at {CAP_S:g} s) ...", flush=True)
+    si = bench_solve_ivp(10.0)
+    res["solve_ivp"] = {k: v for k, v in si.items() if k != "x1_at_cmp"}
+    res["solve_ivp"]["error_at_cmp"] = float(np.abs(si["x1_at_cmp"] - x_ref).max())
+    res["speedup_vs_solve_ivp"] = si["extrapolated_s"] / t_single
+
+    print("python-control input_output_response ...", flush=True)
+    pc = bench_control(0.05)
+    res["control"] = {k: v for k, v in pc.items() if k != "x1_at_cmp"}
+    res["control"]["extrapolated_s"] = pc["wall_s"] * 10.0 / pc["reached_s"]
+    res["control"]["error_at_cmp"] = float(np.abs(pc["x1_at_cmp"] - x_ref).max())
+    res["speedup_vs_control"] = res["control"]["extrapolated_s"] / t_single
+
+    print("NumPy step loop ...", flush=True)
+    steps_np = int(round(T_CMP / 1e-5))
+    nl = bench_numpy_loop(1e-5, steps_np)
+    res["numpy_loop"] = {"wall_s": nl["wall_s"], "steps": steps_np, "ns_per_step": nl["wall_s"] / steps_np * 1e9,
+                         "error_at_cmp": float(np.abs(nl["x1"] - x_ref).max())}
+    res["speedup_vs_numpy_loop"] = (nl["wall_s"] / steps_np) / (t_single / N)
+    res["targets"] = {"single_ns_per_step": 150, "batch_traj_steps_per_s": 25e6, "speedup_vs_solve_ivp": 1000}
+    res["accuracy_note"] = (f"max |x1 - x1_ref| at t = {T_CMP} s against ftsc at dt = 1e-6; adaptive baselines "
+                            "evaluate the law continuously, ftsc samples and holds it")
+
+    (HERE / "results.json").write_text(json.dumps(res, indent=2) + "\n")
+    rows = [
+        ("ftsc single trajectory", f"{res['single_ns_per_step']:.0f} ns/step", f"{t_single:.2f} s for 10 s @ 1e-5",
+         f"{res['ftsc_error_at_cmp']:.1e}", "target <= 150 ns/step"),
+        ("ftsc batch (1000 x 1e5)", f"{res['batch_traj_steps_per_s'] / 1e6:.1f} M traj-steps/s",
+         f"{t_batch:.1f} s on {res['cores']} cores", "-", "target >= 25 M/s"),
+        ("solve_ivp RK45 1e-6", f"{'capped, ' if si['capped'] else ''}reached {si['reached_s']:.3g} s",
+         f"{si['extrapolated_s']:.0f} s for 10 s (extrapolated)" if si["capped"] else f"{si['wall_s']:.1f} s",
+         f"{res['solve_ivp']['error_at_cmp']:.1e}", f"ftsc {res['speedup_vs_solve_ivp']:.0f}x faster"),
+        ("python-control i/o response", f"{pc['wall_s']:.2f} s for {pc['reached_s']} s",
+         f"{res['control']['extrapolated_s']:.0f} s for 10 s (extrapolated)",
+         f"{res['control']['error_at_cmp']:.1e}", f"ftsc {res['speedup_vs_control']:.0f}x faster"),
+        ("NumPy step loop", f"{res['numpy_loop']['ns_per_step'] / 1e3:.1f} us/step", f"{steps_np} steps",
+         f"{res['numpy_loop']['error_at_cmp']:.1e}", f"ftsc {res['speedup_vs_numpy_loop']:.0f}x faster"),
+    ]
+    print(f"\ncompile time (fresh cache): {res['compile_s']:.1f} s")
+    print(f"{'implementation':<30}{'speed':<34}{'wall':<36}{'err@0.02s':<11}ratio")
+    for r in rows:
+        print(f"{r[0]:<30}{r[1]:<34}{r[2]:<36}{r[3]:<11}{r[4]}")
+    print(f"\nwrote {HERE / 'results.json'}")
+
+
+if __name__ == "__main__":
+    main()
