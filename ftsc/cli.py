@@ -209,11 +209,17 @@ def _cmd_montecarlo(args) -> int:
         raise UsageError(f"--sweep radii must be > 0, got {args.sweep}")
     quiet = args.json and not args.progress
     progress = None if quiet else sys.stderr
+    if args.scheduler is not None:
+        from .distributed import INSTALL_HINT
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise UsageError(f"--scheduler: {INSTALL_HINT}") from None
     kw = dict(controller=args.controller, params=params, T=args.T, dt=args.dt, seed=args.seed,
               sphere=args.sphere, x2_radius=args.x2_radius, tol=args.tol, bound=args.bound,
-              chunk=args.chunk, progress=progress)
+              chunk=args.chunk, progress=progress, scheduler=args.scheduler)
     if args.sweep:
-        rows = mc.radius_sweep(args.sweep, args.n, **kw)
+        rows = mc.radius_sweep(args.sweep, args.n, out=args.out, **kw)
         out = {"sweep": rows}
         if args.out:
             from pathlib import Path
@@ -230,7 +236,7 @@ def _cmd_montecarlo(args) -> int:
                 print(f"R = {r['radius']:>10g}: worst settling time {r['max_settling_time']} s, "
                       f"tightness {r['tightness']:.4f}, violations {r['violations']}, diverged {r['diverged']}")
         return 0
-    res = mc.run_montecarlo(args.n, args.radius, **kw)
+    res = mc.run_montecarlo(args.n, args.radius, out=args.out, **kw)
     s = res.summary()
     if args.out:
         mc.write_outputs(args.out, res, s)
@@ -301,7 +307,10 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--x2-radius", dest="x2_radius", type=_num, default=None, help="radius for x2(0) (default R)")
     pm.add_argument("--bound", type=_positive, default=None, help="bound to check (default T_c of (37))")
     pm.add_argument("--chunk", type=_pos_int, default=1000, help="trajectories per chunk")
-    pm.add_argument("--out", default=None, help="folder for montecarlo.json and the histogram")
+    pm.add_argument("--out", default=None,
+                    help="folder for montecarlo.json, the histogram and the chunk checkpoints (rerun to resume)")
+    pm.add_argument("--scheduler", default=None,
+                    help="Dask scheduler address tcp://HOST:PORT, or 'local' for a LocalCluster (needs ftsc[distributed])")
     pm.add_argument("--json", action="store_true", help="print one JSON object")
     pm.add_argument("--progress", action="store_true", help="show progress even with --json")
     _add_param_flags(pm)

@@ -137,73 +137,133 @@ class MonteCarloResult:
 
 
 class _Progress:
-    def __init__(self, total, stream, label):
-        self.total, self.stream, self.label = total, stream, label
+    def __init__(self, total, chunks, stream, label):
+        self.total, self.chunks, self.stream, self.label = total, chunks, stream, label
         self.t0 = time.perf_counter()
+        self.base = 0
 
-    def __call__(self, done):
+    def start(self, reused_traj, reused_chunks):
+        self.base = reused_traj
+        if self.stream is not None and reused_chunks:
+            self.stream.write(f"{self.label}: resuming, {reused_chunks}/{self.chunks} chunks already done\n")
+
+    def __call__(self, done, chunks_done):
         if self.stream is None:
             return
         el = time.perf_counter() - self.t0
-        rate = done / el if el > 0 else float("nan")
+        new = done - self.base
+        rate = new / el if el > 0 and new > 0 else float("nan")
         eta = (self.total - done) / rate if rate > 0 else float("nan")
-        self.stream.write(f"\r{self.label}: {done}/{self.total} trajectories, {rate:.0f}/s, ETA {eta:.0f} s   ")
+        self.stream.write(f"\r{self.label}: chunk {chunks_done}/{self.chunks}, {done}/{self.total} trajectories, "
+                          f"{rate:.0f}/s, ETA {eta:.0f} s   ")
         if done >= self.total:
             self.stream.write("\n")
         self.stream.flush()
 
 
+def _run_spec(n, radius, controller, params, T, dt, seed, sphere, x2_radius, tol, chunk):
+    return {"n": n, "radius": radius, "controller": controller, "params": params.to_flat(), "T": T, "dt": dt,
+            "seed": seed, "sphere": bool(sphere), "x2_radius": radius if x2_radius is None else float(x2_radius),
+            "tol": tol, "chunk": chunk, "plant": "Table 2 plant", "ftsc_sampling": 1}
+
+
+def run_chunk(spec: dict, start: int, m: int) -> dict:
+    """Simulate trajectories ``start .. start + m - 1`` of a run (top-level: runs on Dask workers too)."""
+    params = FTSCParams.from_flat(**spec["params"])
+    plant = table2_plant()
+    cls = SynchronizedController if spec["controller"] == "sync" else ElementwiseController
+    X1, X2, Z0, Z1 = sample_initial_states(m, spec["radius"], seed=spec["seed"], start=start,
+                                           sphere=spec["sphere"], x2_radius=spec["x2_radius"],
+                                           sigma=params.disturbance.sigma, delta0=plant.eval_disturbance(0.0),
+                                           n=plant.n)
+    obs_tol = max(1e-2, 5 * params.observer.k3 * spec["dt"])
+    br = simulate_batch(plant, cls.from_params(params), params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
+                        T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol)
+    return {"x1_0": X1, "x2_0": X2, "z1_0": Z1, "settling_times": br.settling_times,
+            "observer_settling_time": br.observer_settling_time, "energy": br.energy,
+            "status": br.status.astype("U12")}
+
+
 def run_montecarlo(n, radius, *, controller="sync", params: FTSCParams | None = None, T=10.0, dt=1e-4,
                    seed=0, sphere=False, x2_radius=None, tol=1e-4, bound=None, chunk=1000,
-                   progress=sys.stderr, plant=None) -> MonteCarloResult:
+                   progress=sys.stderr, plant=None, out=None, scheduler=None) -> MonteCarloResult:
     """Certify T_c over ``n`` random initial states of radius ``radius`` (see the module docstring).
 
     ``bound`` (default T_c of (37) for ``params``) is the bound checked; a
     settling time above it -- or no settling by T -- is a violation.
+
+    The run is split into chunks of ``chunk`` trajectories.  With ``out``, every
+    finished chunk is written atomically into ``out/chunks`` beside a manifest of
+    the run's parameters; running again skips finished chunks (a corrupt chunk is
+    recomputed, a different manifest is refused).  ``scheduler`` is a Dask
+    scheduler address (``"tcp://host:port"``) or ``"local"`` for a LocalCluster;
+    ``None`` runs in this process.
     """
+    from .checkpoint import ChunkStore
+
     n = _check_int("n", n)
     radius = _check_pos("radius", radius)
     chunk = _check_int("chunk", chunk)
     params = params or table2()
     if controller not in ("sync", "elementwise"):
         raise ValueError(f"controller must be 'sync' or 'elementwise', got {controller!r}")
-    ctrl = (SynchronizedController if controller == "sync" else ElementwiseController).from_params(params)
-    plant = plant or table2_plant()
+    if plant is not None and plant.name != "Table 2 plant":
+        raise ValueError("run_montecarlo simulates the Table 2 plant; use ftsc.batch.simulate_batch for other plants")
+    T = _check_pos("T", T)
+    dt = _check_pos("dt", dt)
     cb, cl = params.controller_bound(), params.classical_controller_bound()
     bound = cb.T_c if bound is None else _check_pos("bound", bound)
-    sigma = params.disturbance.sigma
-    delta0 = plant.eval_disturbance(0.0)
-    obs_tol = max(1e-2, 5 * params.observer.k3 * dt)
-    parts = []
-    prog = _Progress(n, progress, f"monte carlo ({controller}, R = {radius:g})")
-    for start in range(0, n, chunk):
-        m = min(chunk, n - start)
-        X1, X2, Z0, Z1 = sample_initial_states(m, radius, seed=seed, start=start, sphere=sphere,
-                                               x2_radius=x2_radius, sigma=sigma, delta0=delta0, n=plant.n)
-        br = simulate_batch(plant, ctrl, params.observer, X1, X2, z0_0=Z0, z1_0=Z1, T=T, dt=dt, tol=tol,
-                            observer_tol=obs_tol)
-        parts.append((X1, X2, Z1, br))
-        prog(start + m)
-    cat = lambda f: np.concatenate([f(p) for p in parts])
-    settings = {"n": n, "radius": radius, "controller": controller, "T": T, "dt": dt, "seed": seed,
-                "sphere": sphere, "x2_radius": radius if x2_radius is None else x2_radius, "tol": tol,
-                "observer_tol": obs_tol, "sigma": sigma, "params": params.to_flat()}
-    return MonteCarloResult(x1_0=cat(lambda p: p[0]), x2_0=cat(lambda p: p[1]), z1_0=cat(lambda p: p[2]),
-                            settling_times=cat(lambda p: p[3].settling_times),
-                            observer_settling_time=cat(lambda p: p[3].observer_settling_time),
-                            energy=cat(lambda p: p[3].energy), status=cat(lambda p: p[3].status),
+    spec = _run_spec(n, radius, controller, params, T, dt, seed, sphere, x2_radius, tol, chunk)
+    starts = list(range(0, n, chunk))
+    sizes = [min(chunk, n - s) for s in starts]
+    store = ChunkStore(out, spec) if out is not None else None
+    results: dict[int, dict] = {}
+    if store is not None:
+        for c in range(len(starts)):
+            data = store.load(c)
+            if data is not None:
+                results[c] = data
+    prog = _Progress(n, len(starts), progress, f"monte carlo ({controller}, R = {radius:g})")
+    prog.start(sum(sizes[c] for c in results), len(results))
+    pending = [c for c in range(len(starts)) if c not in results]
+
+    def finished(c, data):
+        if store is not None:
+            store.save(c, data)
+        results[c] = data
+        prog(sum(sizes[k] for k in results), len(results))
+
+    if scheduler is None:
+        for c in pending:
+            finished(c, run_chunk(spec, starts[c], sizes[c]))
+    else:
+        from .distributed import map_chunks
+        map_chunks(scheduler, spec, [(c, starts[c], sizes[c]) for c in pending], finished)
+    parts = [results[c] for c in range(len(starts))]
+    cat = lambda k: np.concatenate([p[k] for p in parts])
+    settings = dict(spec, observer_tol=max(1e-2, 5 * params.observer.k3 * dt), sigma=params.disturbance.sigma,
+                    chunks=len(starts), chunks_reused=len(starts) - len(pending))
+    return MonteCarloResult(x1_0=cat("x1_0"), x2_0=cat("x2_0"), z1_0=cat("z1_0"),
+                            settling_times=cat("settling_times"),
+                            observer_settling_time=cat("observer_settling_time"),
+                            energy=cat("energy"), status=cat("status"),
                             bound=bound, T_c=cb.T_c, T_c_classical=cl.T_c, settings=settings)
 
 
-def radius_sweep(radii, n, **kw) -> list[dict]:
-    """Worst observed settling time for each radius (the LUB is approached as ||x0|| grows)."""
-    out = []
+def radius_sweep(radii, n, out=None, **kw) -> list[dict]:
+    """Worst observed settling time for each radius (the LUB is approached as ||x0|| grows).
+
+    With ``out``, each radius checkpoints into ``out/R<radius>``.
+    """
+    from pathlib import Path
+
+    rows = []
     for R in radii:
-        res = run_montecarlo(n, R, **kw)
+        res = run_montecarlo(n, R, out=None if out is None else Path(out) / f"R{R:g}", **kw)
         s = res.summary()
-        out.append({"radius": float(R), **{k: s[k] for k in ("max_settling_time", "tightness", "violations",
-                                                              "diverged", "T_c", "T_c_classical")}})
-    return out
+        rows.append({"radius": float(R), **{k: s[k] for k in ("max_settling_time", "tightness", "violations",
+                                                               "diverged", "T_c", "T_c_classical")}})
+    return rows
 
 
 def plot_histogram(res: MonteCarloResult):
