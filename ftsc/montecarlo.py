@@ -93,6 +93,8 @@ class MonteCarloResult:
     T_c: float
     T_c_classical: float
     settings: dict = field(default_factory=dict)
+    gamma_c1: float = float("nan")
+    gamma_c2: float = float("nan")
 
     @property
     def settling_time(self) -> np.ndarray:
@@ -124,6 +126,8 @@ class MonteCarloResult:
             "not_settled_by_T": int(np.sum(ok & ~np.isfinite(self.settling_time))),
             "T_c": self.T_c,
             "T_c_classical": self.T_c_classical,
+            "gamma_c1": self.gamma_c1,
+            "gamma_c2": self.gamma_c2,
             "bound": self.bound,
             "tightness": None if mx is None else mx / self.T_c,
             "tightness_classical": None if mx is None else mx / self.T_c_classical,
@@ -247,7 +251,8 @@ def run_montecarlo(n, radius, *, controller="sync", params: FTSCParams | None = 
                             settling_times=cat("settling_times"),
                             observer_settling_time=cat("observer_settling_time"),
                             energy=cat("energy"), status=cat("status"),
-                            bound=bound, T_c=cb.T_c, T_c_classical=cl.T_c, settings=settings)
+                            bound=bound, T_c=cb.T_c, T_c_classical=cl.T_c, settings=settings,
+                            gamma_c1=cb.gamma_c1, gamma_c2=cb.gamma_c2)
 
 
 def radius_sweep(radii, n, out=None, **kw) -> list[dict]:
@@ -262,7 +267,8 @@ def radius_sweep(radii, n, out=None, **kw) -> list[dict]:
         res = run_montecarlo(n, R, out=None if out is None else Path(out) / f"R{R:g}", **kw)
         s = res.summary()
         rows.append({"radius": float(R), **{k: s[k] for k in ("max_settling_time", "tightness", "violations",
-                                                               "diverged", "T_c", "T_c_classical")}})
+                                                               "diverged", "T_c", "T_c_classical", "gamma_c1",
+                                                               "gamma_c2")}})
     return rows
 
 
@@ -298,11 +304,14 @@ def plot_sweep(rows):
     ax.semilogx(R, worst, "o-", label="worst observed settling time")
     ax.axhline(rows[0]["T_c"], color="tab:green", ls="--", label=f"$T_c$ (37) = {rows[0]['T_c']:.3f} s")
     ax.axhline(rows[0]["T_c_classical"], color="tab:red", ls="-.", label=r"$\bar T_c$ (50)")
+    g1, g2 = rows[0]["gamma_c1"], rows[0]["gamma_c2"]
+    ax.axhline(g1 + g2, color="tab:purple", ls=":", label=r"$\gamma_{c1}+\gamma_{c2}$" + f" = {g1 + g2:.3f} s")
+    ax.axhline(g1, color="tab:gray", ls=":", label=r"$\gamma_{c1}$ (sliding stage, Lemma 3)" + f" = {g1:.3f} s")
     ax.set_xlabel("radius R of the initial states")
     ax.set_ylabel("settling time (s)")
     ax.set_title("worst settling time against the radius")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    ax.legend(loc="center right", fontsize=8)
     return fig
 
 
