@@ -6,7 +6,7 @@ the plant functions and the control law by the global names ``F0``, ``G0F``,
 ``DIST`` and ``LAW``:
 
 * :data:`run_builtin` binds them to the built-in plants and laws (selected by a
-  code in the first entry of each parameter array) and is compiled once and
+  code in the last entry of each parameter array) and is compiled once and
   cached on disk;
 * :func:`kernel_for` binds them to a user's functions: Numba-compiled ones give
   a compiled loop (compiled on first use in each process; Numba cannot cache
@@ -23,7 +23,7 @@ import numba
 
 import numpy as np
 
-from ._jit import njit, prange
+from ._jit import njit
 from .observer import _observer_component
 
 STATUS_SUCCESS = 0
@@ -144,6 +144,10 @@ def _finite2(a):
             if not (abs(a[r, i]) <= 1e300):
                 return False
     return True
+
+
+# Bound per variant by _clone (see the module docstring); None in the plain source.
+F0 = G0F = DIST = LAW = None
 
 
 def _run_source(f0p, g0p, dp, cp, og, use_obs, y0, dt, nsteps, method, save_k,

@@ -13,7 +13,6 @@ Theorem 3 of [1]: T_c (37) bounds the settling time for every initial state.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numba
@@ -21,13 +20,14 @@ import numpy as np
 
 from . import _kernel as K
 from ._jit import njit, prange
-from .controllers import _Controller
 from .observer import observer_gains_array
-from .params import ObserverGains
 from .plants import AffinePlant
 from .simulate import METHODS, SimulationResult, _check_positive_number, _resolve, _steps, _STATUS
 
 __all__ = ["simulate_batch", "BatchResult"]
+
+
+RUN = None  # bound per variant by ftsc._kernel._clone
 
 
 def _batch_source(f0p, g0p, DP, CP, og, use_obs, Y0, dt, nsteps, method, tol, obs_tol,

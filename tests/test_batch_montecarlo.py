@@ -13,7 +13,7 @@ from ftsc.cli import main
 from ftsc.controllers import ElementwiseController, SynchronizedController
 from ftsc.metrics import settling_times
 from ftsc.montecarlo import run_montecarlo, sample_initial_states
-from ftsc.plants import AffinePlant, table2_disturbance, table2_plant
+from ftsc.plants import AffinePlant, table2_disturbance
 from ftsc.simulate import simulate
 
 P = table2()

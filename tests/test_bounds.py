@@ -13,7 +13,6 @@ from ftsc import (
     classical_controller_bound,
     controller_bound,
     gamma,
-    observer_bound,
     polyakov_bound,
     table2,
 )

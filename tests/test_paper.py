@@ -3,8 +3,6 @@
 import copy
 import json
 import os
-import subprocess
-import sys
 
 import matplotlib.image as mpimg
 import pytest
@@ -157,3 +155,13 @@ def test_interrupted_run_leaves_no_report(tmp_path, monkeypatch):
 def test_unwritable_location_even_for_root():
     with pytest.raises(ReproduceError, match="cannot create|not writable|cannot write"):
         reproduce("/proc/ftsc-no-such-dir/out", dt=1e-3, T=1.0, progress=lambda *a: None)
+
+
+def test_report_table_rows_have_four_cells(reduced):
+    import re
+
+    out, _, _ = reduced
+    rows = [l for l in (out / "report.md").read_text().splitlines() if l.startswith("| ") and "---" not in l]
+    assert len(rows) == 10  # header + 9 claims
+    for line in rows:
+        assert len(re.findall(r"(?<!\\)\|", line)) == 5, line
