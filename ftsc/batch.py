@@ -22,7 +22,7 @@ from . import _kernel as K
 from ._jit import njit, prange
 from .observer import observer_gains_array
 from .plants import AffinePlant
-from .simulate import METHODS, SimulationResult, _check_positive_number, _resolve, _steps, _STATUS
+from .simulate import METHODS, SimulationResult, _check_horizon, _check_positive_number, _resolve, _STATUS
 
 __all__ = ["simulate_batch", "BatchResult"]
 
@@ -149,15 +149,9 @@ def simulate_batch(plant: AffinePlant | None = None, controller=None, observer=N
     X2 = _mat("x2_0", x2_0, n, B)
     Z0 = X2.copy() if z0_0 is None else _mat("z0_0", z0_0, n, B)
     Z1 = np.zeros((B, n)) if z1_0 is None else _mat("z1_0", z1_0, n, B)
-    T = _check_positive_number("T", T)
-    dt = _check_positive_number("dt", dt)
+    T, dt, N = _check_horizon(T, dt, method)
     tol = _check_positive_number("tol", tol)
     observer_tol = _check_positive_number("observer_tol", observer_tol)
-    if dt > T:
-        raise ValueError(f"dt = {dt!r} must not exceed T = {T!r}")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
-    N = _steps(T, dt)
     run, f0p, g0p, dp, code = K.kernel_for(plant, controller.law)
     DP = np.atleast_2d(np.asarray(dp, float)) if disturbance_params is None else _rows(
         "disturbance_params", disturbance_params, B, plant.disturbance_params.shape[0])

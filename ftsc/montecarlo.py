@@ -28,6 +28,7 @@ from .batch import simulate_batch
 from .controllers import ElementwiseController, SynchronizedController
 from .params import FTSCParams, table2
 from .plants import table2_plant
+from .simulate import _check_positive_number
 
 __all__ = ["sample_initial_states", "run_montecarlo", "MonteCarloResult", "radius_sweep"]
 
@@ -40,14 +41,7 @@ def _check_int(name, v, lo=1):
     return int(v)
 
 
-def _check_pos(name, v):
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a number, got {v!r}") from None
-    if not math.isfinite(f) or f <= 0:
-        raise ValueError(f"{name} must be finite and > 0, got {name} = {v!r}")
-    return f
+_check_pos = _check_positive_number
 
 
 def _ball(rng, n, radius, sphere):

@@ -148,6 +148,17 @@ def _resolve(plant, controller, observer):
     return plant, controller, observer
 
 
+def _check_horizon(T, dt, method):
+    """Validate T, dt and method; returns (T, dt, number of steps)."""
+    T = _check_positive_number("T", T)
+    dt = _check_positive_number("dt", dt)
+    if dt > T:
+        raise ValueError(f"dt = {dt!r} must not exceed T = {T!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    return T, dt, _steps(T, dt)
+
+
 def _steps(T, dt):
     N = T / dt
     Nr = round(N)
@@ -199,15 +210,9 @@ def simulate(plant: AffinePlant | None = None, controller=None, observer=None, x
     x2_0 = _check_vec("x2_0", x2_0, n)
     z0_0 = x2_0.copy() if z0_0 is None else _check_vec("z0_0", z0_0, n)
     z1_0 = np.zeros(n) if z1_0 is None else _check_vec("z1_0", z1_0, n)
-    T = _check_positive_number("T", T)
-    dt = _check_positive_number("dt", dt)
-    if dt > T:
-        raise ValueError(f"dt = {dt!r} must not exceed T = {T!r}")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    T, dt, N = _check_horizon(T, dt, method)
     if isinstance(save_every, bool) or not isinstance(save_every, (int, np.integer)) or save_every < 1:
         raise ValueError(f"save_every must be an integer >= 1, got {save_every!r}")
-    N = _steps(T, dt)
     save_k = np.arange(0, N + 1, save_every, dtype=np.int64)
     if save_k[-1] != N:
         save_k = np.append(save_k, N)
