@@ -23,7 +23,7 @@ import numba
 
 import numpy as np
 
-from ._jit import njit
+from ._jit import njit, njit_leaf
 from .observer import _observer_component
 
 STATUS_SUCCESS = 0
@@ -36,7 +36,7 @@ METHOD_RK4 = 1
 _SINGULAR_RTOL = 1e-13
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _solve_neg(G, v, u, LU):
     """Solve ``G u = -v`` by Gaussian elimination with partial pivoting.
 
@@ -108,7 +108,7 @@ def _solve_neg(G, v, u, LU):
     return True
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _deriv(Ys, s_in, fv, G, d, u, og, K, s_out):
     """d/dt [x1, x2, z0, z1] of plant (7) and observer (13) with u held.
 
@@ -129,7 +129,7 @@ def _deriv(Ys, s_in, fv, G, d, u, og, K, s_out):
         K[s_out, 3, i] = dz1
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _finite(a):
     for i in range(a.shape[0]):
         if not (abs(a[i]) <= 1e300):
@@ -137,7 +137,7 @@ def _finite(a):
     return True
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _finite2(a):
     for r in range(a.shape[0]):
         for i in range(a.shape[1]):
@@ -147,7 +147,7 @@ def _finite2(a):
 
 
 # Bound per variant by _clone (see the module docstring); None in the plain source.
-F0 = G0F = DIST = LAW = None
+F0 = G0F = DIST = LAW = LOOP = None
 
 
 def _run_source(f0p, g0p, dp, cp, og, use_obs, y0, dt, nsteps, method, save_k,
@@ -169,22 +169,27 @@ def _run_source(f0p, g0p, dp, cp, og, use_obs, y0, dt, nsteps, method, save_k,
     Returns ``(status, k, n_saved)``: k is the step at which a failure happened.
     """
     n = y0.shape[1]
-    # YS[0] is the state, YS[1] the RK4 stage state; the row views are made once, here
+    # YS[0] is the state, YS[1] the RK4 stage state; all work arrays are made here, once,
+    # so the loop itself allocates nothing (it is compiled without reference counting).
     YS = np.empty((2, 4, n))
     YS[0] = y0
+    return LOOP(f0p, g0p, dp, cp, og, use_obs, YS, dt, nsteps, method, save_k,
+                T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars,
+                np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
+                np.empty((4, 4, n)))
+
+
+def _loop_source(f0p, g0p, dp, cp, og, use_obs, YS, dt, nsteps, method, save_k,
+                 T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars,
+                 fv, G, LU, d, v, u, K):
+    """The step loop of :func:`_run_source` (work arrays passed in)."""
+    n = YS.shape[2]
     Y = YS[0]
     x1 = YS[0, 0]
     x2 = YS[0, 1]
     z1 = YS[0, 3]
     yt1 = YS[1, 0]
     yt2 = YS[1, 1]
-    fv = np.empty(n)
-    G = np.empty((n, n))
-    LU = np.empty((n, n))
-    d = np.empty(n)
-    v = np.empty(n)
-    u = np.empty(n)
-    K = np.empty((4, 4, n))
     nstages = 1 if method == 0 else 4
     for i in range(n + 1):
         last_above[i] = -1
@@ -222,9 +227,12 @@ def _run_source(f0p, g0p, dp, cp, og, use_obs, y0, dt, nsteps, method, save_k,
             last_above[n] = k
         if j < save_k.shape[0] and k == save_k[j]:
             T_out[j] = t
-            Y_out[j] = Y
-            U_out[j] = u
-            D_out[j] = d
+            for r in range(4):
+                for i in range(n):
+                    Y_out[j, r, i] = YS[0, r, i]
+            for i in range(n):
+                U_out[j, i] = u[i]
+                D_out[j, i] = d[i]
             E_out[j] = energy
             L_out[j] = length
             j += 1
@@ -283,7 +291,7 @@ from .plants import BUILTIN_F0, BUILTIN_G0, BUILTIN_DIST, _const_G0, _diag_f0, _
 # passed on unchanged (no slicing in the loop).
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _builtin_f0(x1, x2, t, p, out):
     if p[p.shape[0] - 1] == 0.0:
         _diag_f0(x1, x2, t, p, out)
@@ -291,17 +299,17 @@ def _builtin_f0(x1, x2, t, p, out):
         _linear_f0(x1, x2, t, p, out)
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _builtin_G0(x1, x2, t, p, out):
     _const_G0(x1, x2, t, p, out)
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _builtin_dist(t, p, out):
     _sinusoid(t, p, out)
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _builtin_law(x1, x2, zhat, f0v, cp, v):
     code = cp[cp.shape[0] - 1]
     if code == 0.0:
@@ -312,7 +320,10 @@ def _builtin_law(x1, x2, zhat, f0v, cp, v):
         _zero_law(x1, x2, zhat, f0v, cp, v)
 
 
-run_builtin = njit(_clone(_run_source, F0=_builtin_f0, G0F=_builtin_G0, DIST=_builtin_dist, LAW=_builtin_law))
+#: the built-in loop, compiled without NRT reference counting (it allocates nothing; see ftsc._jit)
+loop_builtin = njit_leaf(_clone(_loop_source, F0=_builtin_f0, G0F=_builtin_G0, DIST=_builtin_dist,
+                                LAW=_builtin_law))
+run_builtin = njit(_clone(_run_source, LOOP=loop_builtin))
 
 _KERNELS: dict = {}
 
@@ -339,7 +350,10 @@ def kernel_for(plant, law):
     key = (plant.f0, plant.G0, plant.disturbance, law, compiled)
     run = _KERNELS.get(key)
     if run is None:
-        run = _clone(_run_source, F0=plant.f0, G0F=plant.G0, DIST=plant.disturbance, LAW=law)
+        loop = _clone(_loop_source, F0=plant.f0, G0F=plant.G0, DIST=plant.disturbance, LAW=law)
+        if compiled:  # user functions may allocate: keep reference counting on
+            loop = numba.njit(error_model="numpy")(loop)
+        run = _clone(_run_source, LOOP=loop)
         if compiled:
             run = numba.njit(error_model="numpy")(run)
         _KERNELS[key] = run

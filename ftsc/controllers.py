@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ._jit import njit
+from ._jit import njit_leaf
 from .params import FTSCParams, ReachingLaw, SlidingManifold
 from .signs import _abs_pow2, _norm, _pow_norm, _pow_norm2, _sig, _sign
 
@@ -53,7 +53,7 @@ def elementwise_switching_constants(alpha1, beta1, p1, g1, eps):
 # ------------------------------------------------------------ synchronized
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _rho2(x1, cp):
     """(||x1||, r^(p1-1), r^(g1-1), rho2) with rho2 = a1 r^(p1-1) + b1 r^(g1-1) of (34) (0 at x1 = 0)."""
     r = _norm(x1)
@@ -61,7 +61,7 @@ def _rho2(x1, cp):
     return r, ra, rb, cp[0] * ra + cp[1] * rb
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _sync_coeffs(x1, x2, cp):
     """Switching manifold (29)-(30) as scalar coefficients.
 
@@ -100,7 +100,7 @@ def _sync_coeffs(x1, x2, cp):
     return l1 + l2 * r3, 3.0 * l2 * r * xx, l1 + l2 * r3, BRANCH_INNER
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _sync_law(x1, x2, zhat, f0v, cp, v):
     """Synchronized controller (28): v = a2 sig_n^p2(s) + b2 sig_n^g2(s) + ds_s/dt + f0 + zhat."""
     cs, ca, cb, _ = _sync_coeffs(x1, x2, cp)
@@ -126,7 +126,7 @@ def _sync_law(x1, x2, zhat, f0v, cp, v):
 # ------------------------------------------------------------ element-wise
 
 
-@njit
+@njit_leaf
 def _ew_coeffs(x, y, cp):
     """Element-wise switching law (45)-(46) for one component (x = x1_i, y = x2_i).
 
@@ -155,7 +155,7 @@ def _ew_coeffs(x, y, cp):
     return l3 * x + l4 * ax * x, l3 * y + 2.0 * l4 * ax * y, BRANCH_INNER
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _ew_law(x1, x2, zhat, f0v, cp, v):
     """Element-wise controller (44): v_i = a2 sig_c^p2(s_i) + b2 sig_c^g2(s_i) + ds_s_i + f0_i + zhat_i."""
     a2 = cp[7]
@@ -169,7 +169,7 @@ def _ew_law(x1, x2, zhat, f0v, cp, v):
         v[i] = _sign(si) * (a2 * sp + b2 * sg) + ds + f0v[i] + zhat[i]
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _zero_law(x1, x2, zhat, f0v, cp, v):
     """u = 0 (open loop)."""
     for i in range(x1.shape[0]):

@@ -19,24 +19,26 @@ import math
 
 import numpy as np
 
-from ._jit import njit
+from ._jit import njit_leaf
 from .params import ObserverGains
-from .signs import _sign, _sig
 
 __all__ = ["observer_rhs", "observer_gains_array"]
 
 
-@njit
+@njit_leaf
 def _observer_component(e, z1, known, k1, k2, k3, lam):
     """One component of (13): returns (dz0/dt, dz1/dt) for the output error e = z0 - x2."""
     ae = abs(e)
-    sq = math.sqrt(ae)
+    if ae == 0.0:
+        return known + z1, 0.0
+    sq = math.sqrt(ae)                  # sig_c^(1/2)
+    pl = math.exp(lam * math.log(ae))   # |e|^lam (exp/log: cheaper than pow here)
     if e < 0.0:
-        sq = -sq
-    return -k1 * sq - k2 * _sig(e, lam) + known + z1, -k3 * _sign(e)
+        return k1 * sq + k2 * pl + known + z1, k3
+    return -k1 * sq - k2 * pl + known + z1, -k3
 
 
-@njit
+@njit_leaf
 def _observer_rhs(z0, z1, x2, known, og, dz0, dz1):
     """Right-hand side of (13) in place.
 

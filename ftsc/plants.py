@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba.core.registry import CPUDispatcher
 
-from ._jit import njit
+from ._jit import njit_leaf
 
 __all__ = [
     "AffinePlant",
@@ -42,7 +42,7 @@ __all__ = [
 # ------------------------------------------------------------ built-ins
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _linear_f0(x1, x2, t, p, out):
     """f0 = A1 x1 + A2 x2 + c with p = [A1.ravel(), A2.ravel(), c]."""
     n = x1.shape[0]
@@ -54,7 +54,7 @@ def _linear_f0(x1, x2, t, p, out):
         out[i] = acc
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _diag_f0(x1, x2, t, p, out):
     """f0 = a1 * x1 + a2 * x2 + c (diagonal, p = [a1(n), a2(n), c(n)])."""
     n = x1.shape[0]
@@ -62,7 +62,7 @@ def _diag_f0(x1, x2, t, p, out):
         out[i] = p[i] * x1[i] + p[n + i] * x2[i] + p[2 * n + i]
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _const_G0(x1, x2, t, p, out):
     """Constant G0 with p = G0.ravel()."""
     n = x1.shape[0]
@@ -71,7 +71,7 @@ def _const_G0(x1, x2, t, p, out):
             out[i, j] = p[i * n + j]
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _sinusoid(t, p, out):
     """Delta_i = c_i + a_i sin(w_i t + phi_i), p = [c, a, w, phi] (each length n)."""
     n = out.shape[0]

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from ._jit import njit
+from ._jit import njit_leaf
 
 __all__ = ["sign_c", "sig_c", "sign_n", "sig_n"]
 
@@ -36,7 +36,7 @@ _TINY = 1e-150  # below this (or above 1/_TINY) the sum of squares may under/ove
 _HUGE = 1e150
 
 
-@njit
+@njit_leaf
 def _sign(x):
     """Classical sign (2): +1, 0, -1 (exact zero maps to zero)."""
     if x > 0.0:
@@ -46,7 +46,7 @@ def _sign(x):
     return 0.0
 
 
-@njit
+@njit_leaf
 def _sig(x, a):
     """``sign_c(x) |x|^a`` of (4) for a scalar; exactly 0 at x = 0."""
     if x == 0.0:
@@ -56,7 +56,7 @@ def _sig(x, a):
     return -((-x) ** a)
 
 
-@njit(inline="always")
+@njit_leaf(inline="always")
 def _norm(v):
     """Euclidean norm of a 1-D array, safe from overflow and underflow."""
     n = v.shape[0]
@@ -78,7 +78,7 @@ def _norm(v):
     return amax * math.sqrt(ss)
 
 
-@njit
+@njit_leaf
 def _pow_norm(r, a):
     """``r^(a-1)`` for r > 0 and 0 for r = 0: the factor with sig_n^a(x) = r^(a-1) x."""
     if r == 0.0:
@@ -86,7 +86,7 @@ def _pow_norm(r, a):
     return r ** (a - 1.0)
 
 
-@njit
+@njit_leaf
 def _pow_norm2(r, a, b):
     """``(r^(a-1), r^(b-1))`` for r > 0 and (0, 0) for r = 0, sharing one logarithm."""
     if r == 0.0:
@@ -95,7 +95,7 @@ def _pow_norm2(r, a, b):
     return math.exp((a - 1.0) * lr), math.exp((b - 1.0) * lr)
 
 
-@njit
+@njit_leaf
 def _abs_pow2(x, a, b):
     """``(|x|^a, |x|^b)`` sharing one logarithm; (0, 0) at x = 0 (a, b > 0)."""
     ax = abs(x)
@@ -105,19 +105,19 @@ def _abs_pow2(x, a, b):
     return math.exp(a * lx), math.exp(b * lx)
 
 
-@njit
+@njit_leaf
 def _sign_c_flat(x, out):
     for i in range(x.shape[0]):
         out[i] = _sign(x[i])
 
 
-@njit
+@njit_leaf
 def _sig_c_flat(x, a, out):
     for i in range(x.shape[0]):
         out[i] = _sig(x[i], a)
 
 
-@njit
+@njit_leaf
 def _sig_n_rows(x, a, out):
     # x: (B, n).  Written with the norm split as r = amax * q (q in [1, sqrt(n)]) so
     # that the unit vector and r^a are finite whenever the true values are.

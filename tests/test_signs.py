@@ -75,7 +75,7 @@ def test_sig_n_eq6_norm_is_norm_to_the_a(x, a):
         ny = np.max(np.abs(y)) * np.linalg.norm(y / np.max(np.abs(y)))
         np.testing.assert_allclose(ny, r**a, rtol=1e-10)
         # direction preserved: sig_n^a(x) is parallel to x (Lemma 2's basis)
-        np.testing.assert_allclose(y / ny, x / r, atol=1e-12)
+        np.testing.assert_allclose(y / ny, (x / s) / np.linalg.norm(x / s), atol=1e-12)
 
 
 @pytest.mark.parametrize("fun", [sign_c, sign_n])
