@@ -78,7 +78,8 @@ def compute(*, dt=1e-5, T=20.0, save_every=None, progress=print, fig7_points=241
     runs = {}
     for i, (name, cls) in enumerate((("sync", SynchronizedController), ("elementwise", ElementwiseController))):
         n_steps = int(round(T / dt))
-        progress(f"[{i + 1}/4] simulating the {name} controller: T = {T:g} s, dt = {dt:g} s ({n_steps:,} steps) ...")
+        progress(f"[{i + 1}/4] simulating the {name} controller: T = {T:g} s, dt = {dt:g} s ({n_steps:,} steps)"
+                 + (" -- a fresh install first compiles the simulator (about 12 s, once) ..." if i == 0 else " ..."))
         t0 = time.perf_counter()
         runs[name] = simulate(plant, cls.from_params(params), params.observer, INITIAL_X1, INITIAL_X2,
                               T=T, dt=dt, save_every=save_every)
