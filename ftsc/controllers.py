@@ -220,7 +220,27 @@ class _Controller:
         return -np.linalg.solve(G0, v)
 
 
-class SynchronizedController(_Controller):
+class _SlidingModeController(_Controller):
+    """Shared construction of the two sliding-mode laws: manifold, reaching law, packed constants."""
+
+    _switching = None  # staticmethod returning the two switching constants for the manifold
+
+    def __init__(self, manifold: SlidingManifold | None = None, reaching: ReachingLaw | None = None):
+        self.manifold = manifold or SlidingManifold()
+        self.reaching = reaching or ReachingLaw()
+        self.cp = _pack(self.manifold, self.reaching, self._switching)
+
+    @classmethod
+    def from_params(cls, params: FTSCParams):
+        return cls(params.manifold, params.reaching)
+
+    def sliding_variable(self, x1, x2):
+        """``s = x2 + s_s`` of (31) / (44)."""
+        s_s, _, _ = self.switching_manifold(x1, x2)
+        return np.asarray(x2, float) + s_s
+
+
+class SynchronizedController(_SlidingModeController):
     """Fixed-time-synchronized controller (28) with the switching manifold (29)-(36).
 
     ``u = -G0^{-1} (a2 sig_n^p2(s) + b2 sig_n^g2(s) + ds_s/dt + f0 + z1)``,
@@ -235,15 +255,7 @@ class SynchronizedController(_Controller):
 
     name = "sync"
     law = staticmethod(_sync_law)
-
-    def __init__(self, manifold: SlidingManifold | None = None, reaching: ReachingLaw | None = None):
-        self.manifold = manifold or SlidingManifold()
-        self.reaching = reaching or ReachingLaw()
-        self.cp = _pack(self.manifold, self.reaching, switching_constants)
-
-    @classmethod
-    def from_params(cls, params: FTSCParams) -> "SynchronizedController":
-        return cls(params.manifold, params.reaching)
+    _switching = staticmethod(switching_constants)
 
     def switching_manifold(self, x1, x2):
         """``(s_s, ds_s/dt, branch)`` of (29)-(30); branch 0: s*=0, 1: ||x1||>eps, 2: ||x1||<=eps."""
@@ -258,13 +270,8 @@ class SynchronizedController(_Controller):
         _, _, _, rho2 = _rho2(x1, self.cp)
         return -(rho2 * x1)
 
-    def sliding_variable(self, x1, x2):
-        """``s = x2 + s_s`` of (31)."""
-        s_s, _, _ = self.switching_manifold(x1, x2)
-        return np.asarray(x2, float) + s_s
 
-
-class ElementwiseController(_Controller):
+class ElementwiseController(_SlidingModeController):
     """Element-wise fixed-time baseline (44)-(48) of Lemma 4 (classical sign functions).
 
     The trigger s-bar* is taken per component, and (46) carries the factor 2
@@ -277,15 +284,7 @@ class ElementwiseController(_Controller):
 
     name = "elementwise"
     law = staticmethod(_ew_law)
-
-    def __init__(self, manifold: SlidingManifold | None = None, reaching: ReachingLaw | None = None):
-        self.manifold = manifold or SlidingManifold()
-        self.reaching = reaching or ReachingLaw()
-        self.cp = _pack(self.manifold, self.reaching, elementwise_switching_constants)
-
-    @classmethod
-    def from_params(cls, params: FTSCParams) -> "ElementwiseController":
-        return cls(params.manifold, params.reaching)
+    _switching = staticmethod(elementwise_switching_constants)
 
     def switching_manifold(self, x1, x2):
         """``(s_s, ds_s/dt, branches)`` of (45)-(46), component by component."""
@@ -294,10 +293,6 @@ class ElementwiseController(_Controller):
         out = [_ew_coeffs(a, b, self.cp) for a, b in zip(x1, x2)]
         return (np.array([o[0] for o in out]), np.array([o[1] for o in out]),
                 np.array([int(o[2]) for o in out]))
-
-    def sliding_variable(self, x1, x2):
-        s_s, _, _ = self.switching_manifold(x1, x2)
-        return np.asarray(x2, float) + s_s
 
 
 class ZeroInput(_Controller):
