@@ -108,6 +108,26 @@ def _solve_neg(G, v, u, LU):
     return True
 
 
+@njit_leaf
+def _diagonal_inverse(G, ginv):
+    """If G is diagonal and not singular (as judged by :func:`_solve_neg`), write 1/G_ii; else False."""
+    n = G.shape[0]
+    gmax = 0.0
+    for i in range(n):
+        for j in range(n):
+            if i != j and G[i, j] != 0.0:
+                return False
+        a = abs(G[i, i])
+        if not (a <= 1e300):
+            return False
+        gmax = max(gmax, a)
+    for i in range(n):
+        if not (abs(G[i, i]) > _SINGULAR_RTOL * gmax):
+            return False
+        ginv[i] = 1.0 / G[i, i]
+    return True
+
+
 @njit_leaf(inline="always")
 def _deriv(Ys, s_in, fv, G, d, u, og, K, s_out):
     """d/dt [x1, x2, z0, z1] of plant (7) and observer (13) with u held.
@@ -150,7 +170,7 @@ def _finite2(a):
 F0 = G0F = DIST = LAW = LOOP = None
 
 
-def _run_source(f0p, g0p, dp, cp, og, use_obs, y0, dt, nsteps, method, save_k,
+def _run_source(f0p, g0p, dp, cp, og, use_obs, g0_const, y0, dt, nsteps, method, save_k,
          T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars):
     """Simulate one trajectory: the single loop behind every simulator in ftsc.
 
@@ -173,16 +193,21 @@ def _run_source(f0p, g0p, dp, cp, og, use_obs, y0, dt, nsteps, method, save_k,
     # so the loop itself allocates nothing (it is compiled without reference counting).
     YS = np.empty((2, 4, n))
     YS[0] = y0
-    return LOOP(f0p, g0p, dp, cp, og, use_obs, YS, dt, nsteps, method, save_k,
+    return LOOP(f0p, g0p, dp, cp, og, use_obs, g0_const, YS, dt, nsteps, method, save_k,
                 T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars,
                 np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
-                np.empty((4, 4, n)))
+                np.empty((4, 4, n)), np.empty(n))
 
 
-def _loop_source(f0p, g0p, dp, cp, og, use_obs, YS, dt, nsteps, method, save_k,
+def _loop_source(f0p, g0p, dp, cp, og, use_obs, g0_const, YS, dt, nsteps, method, save_k,
                  T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars,
-                 fv, G, LU, d, v, u, K):
-    """The step loop of :func:`_run_source` (work arrays passed in)."""
+                 fv, G, LU, d, v, u, K, ginv):
+    """The step loop of :func:`_run_source` (work arrays passed in).
+
+    With ``g0_const`` (a plant whose G0 does not change) G0 is sampled once; if
+    it is diagonal its reciprocal is kept and u = -v * G0^-1 costs n products.
+    """
+    gdiag = False
     n = YS.shape[2]
     Y = YS[0]
     x1 = YS[0, 0]
@@ -202,13 +227,18 @@ def _loop_source(f0p, g0p, dp, cp, og, use_obs, YS, dt, nsteps, method, save_k,
         t = k * dt
         # ---- sample and hold the controller
         F0(x1, x2, t, f0p, fv)
-        G0F(x1, x2, t, g0p, G)
+        if k == 0 or not g0_const:
+            G0F(x1, x2, t, g0p, G)
+            gdiag = g0_const and _diagonal_inverse(G, ginv)
         DIST(t, dp, d)
         if use_obs:
             LAW(x1, x2, z1, fv, cp, v)
         else:
             LAW(x1, x2, d, fv, cp, v)  # ideal estimate: the true Delta
-        if not _solve_neg(G, v, u, LU):
+        if gdiag:
+            for i in range(n):
+                u[i] = -v[i] * ginv[i]
+        elif not _solve_neg(G, v, u, LU):
             status = STATUS_SINGULAR
             kfail = k
             break
@@ -253,7 +283,8 @@ def _loop_source(f0p, g0p, dp, cp, og, use_obs, YS, dt, nsteps, method, save_k,
                 for i in range(n):
                     YS[1, r, i] = YS[0, r, i] + h * K[s - 1, r, i]
             F0(yt1, yt2, t + h, f0p, fv)
-            G0F(yt1, yt2, t + h, g0p, G)
+            if not g0_const:
+                G0F(yt1, yt2, t + h, g0p, G)
             DIST(t + h, dp, d)
             _deriv(YS, 1, fv, G, d, u, og, K, s)
         if nstages == 1:

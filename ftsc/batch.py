@@ -30,7 +30,7 @@ __all__ = ["simulate_batch", "BatchResult"]
 RUN = None  # bound per variant by ftsc._kernel._clone
 
 
-def _batch_source(f0p, g0p, DP, CP, og, use_obs, Y0, dt, nsteps, method, tol, obs_tol,
+def _batch_source(f0p, g0p, DP, CP, og, use_obs, g0_const, Y0, dt, nsteps, method, tol, obs_tol,
                   slot, save_k, Tk, Yk, Uk, Dk, Ek, Lk, status, kfail, last_above, scalars):
     """Run trajectory b = 0..B-1 (in parallel); ``slot[b] >= 0`` keeps its decimated states."""
     B = Y0.shape[0]
@@ -41,10 +41,10 @@ def _batch_source(f0p, g0p, DP, CP, og, use_obs, Y0, dt, nsteps, method, tol, ob
         cp = CP[b] if CP.shape[0] > 1 else CP[0]
         m = slot[b]
         if m >= 0:
-            st, kf, _ = RUN(f0p, g0p, dp, cp, og, use_obs, Y0[b], dt, nsteps, method, save_k,
+            st, kf, _ = RUN(f0p, g0p, dp, cp, og, use_obs, g0_const, Y0[b], dt, nsteps, method, save_k,
                             Tk[m], Yk[m], Uk[m], Dk[m], Ek[m], Lk[m], tol, obs_tol, last_above[b], scalars[b])
         else:
-            st, kf, _ = RUN(f0p, g0p, dp, cp, og, use_obs, Y0[b], dt, nsteps, method, no_k,
+            st, kf, _ = RUN(f0p, g0p, dp, cp, og, use_obs, g0_const, Y0[b], dt, nsteps, method, no_k,
                             np.empty(0), np.empty((0, 4, n)), np.empty((0, n)), np.empty((0, n)),
                             np.empty(0), np.empty(0), tol, obs_tol, last_above[b], scalars[b])
         status[b] = st
@@ -184,7 +184,7 @@ def simulate_batch(plant: AffinePlant | None = None, controller=None, observer=N
     kfail = np.empty(B, np.int64)
     last = np.empty((B, n + 1), np.int64)
     scal = np.empty((B, 2))
-    _batch_kernel(run)(f0p, g0p, DP, CP, og, use_obs, Y0, dt, N, METHODS[method], np.full(n, tol), observer_tol,
+    _batch_kernel(run)(f0p, g0p, DP, CP, og, use_obs, bool(plant.G0_constant), Y0, dt, N, METHODS[method], np.full(n, tol), observer_tol,
                        slot, save_k, Tk, Yk, Uk, Dk, Ek, Lk, status, kfail, last, scal)
     st = _times(last[:, :n], N, dt)
     ot = _times(last[:, n], N, dt)

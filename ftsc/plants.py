@@ -166,6 +166,9 @@ class AffinePlant:
     delta_bound : float or None
         A known bound on ||dDelta/dt|| (Assumption 1), if any.
     name : str
+    G0_constant : bool
+        Declare that G0 does not depend on (x1, x2, t): it is then sampled once
+        per run (and a diagonal G0 is inverted once).
     """
 
     n: int
@@ -177,6 +180,7 @@ class AffinePlant:
     disturbance_params: np.ndarray = field(default_factory=lambda: np.zeros(1))
     delta_bound: float | None = None
     name: str = "plant"
+    G0_constant: bool = False
 
     def __post_init__(self):
         if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
@@ -216,7 +220,7 @@ class AffinePlant:
         if disturbance.n != self.n:
             raise ValueError(f"disturbance has {disturbance.n} components, plant has n = {self.n}")
         return AffinePlant(self.n, self.f0, self.G0, _sinusoid, self.f0_params, self.G0_params,
-                           disturbance.params, disturbance.derivative_bound(), self.name)
+                           disturbance.params, disturbance.derivative_bound(), self.name, self.G0_constant)
 
     @classmethod
     def from_functions(cls, n, f0, G0, disturbance=None, *, delta_bound=None, name="python plant"):
@@ -285,7 +289,7 @@ def linear_plant(A1, A2=None, c=None, G0=None, disturbance: SinusoidalDisturbanc
     else:
         f0, fp = _linear_f0, np.concatenate([M1.ravel(), M2.ravel(), cv])
     return AffinePlant(n, f0, _const_G0, _sinusoid, fp, Gm.ravel().copy(), disturbance.params,
-                       disturbance.derivative_bound(), name)
+                       disturbance.derivative_bound(), name, G0_constant=True)
 
 
 def table2_plant(disturbance: SinusoidalDisturbance | None = None, f0_gain: float = 5.0) -> AffinePlant:

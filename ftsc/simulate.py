@@ -228,7 +228,7 @@ def simulate(plant: AffinePlant | None = None, controller=None, observer=None, x
     og = observer_gains_array(observer) if use_obs else np.array([0.0, 0.0, 0.0, 2.0])
     run, f0p, g0p, dp, code = K.kernel_for(plant, controller.law)
     cp = controller.cp if code is None else np.concatenate([controller.cp, [code]])
-    status, kfail, nsaved = run(f0p, g0p, dp, cp, og, use_obs, y0, dt, N, METHODS[method],
+    status, kfail, nsaved = run(f0p, g0p, dp, cp, og, use_obs, bool(plant.G0_constant), y0, dt, N, METHODS[method],
                                 save_k, T_out, Y_out, U_out, D_out, E_out, L_out,
                                 np.full(n, np.inf), np.inf, np.empty(n + 1, np.int64), np.empty(2))
     status = int(status)

@@ -265,3 +265,29 @@ def test_bad_input(kw, exc, msg):
     with pytest.raises(exc, match=msg):
         simulate(args.pop("plant"), args.pop("controller"), args.pop("observer"), args.pop("x1_0"),
                  args.pop("x2_0"), **args)
+
+
+def test_constant_G0_sampled_once_matches_general_path():
+    import dataclasses
+
+    const = table2_plant()
+    assert const.G0_constant
+    general = dataclasses.replace(const, G0_constant=False)
+    for method in ("euler", "rk4"):
+        a = simulate(const, SYNC, None, [1, 2, 3], [0, 0, 0], T=3.0, dt=1e-4, method=method)
+        b = simulate(general, SYNC, None, [1, 2, 3], [0, 0, 0], T=3.0, dt=1e-4, method=method)
+        np.testing.assert_allclose(a.x1, b.x1, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(a.u, b.u, rtol=1e-9, atol=1e-9)
+    # a full constant G0 takes the general solve
+    G = np.array([[2.0, 0.5, 0.0], [0.0, 2.0, 0.3], [0.1, 0.0, 1.5]])
+    full = linear_plant(A1=5.0 * np.ones(3), G0=G)
+    r = simulate(full, SYNC, None, [1, 2, 3], [0, 0, 0], T=6.0, dt=1e-4)
+    assert r.success and np.all(settling_times(r.t, r.x1, 1e-4) < 6)
+
+
+def test_constant_singular_G0_stops_at_t0():
+    base = table2_plant()
+    plant = AffinePlant(3, base.f0, base.G0, base.disturbance, base.f0_params, np.zeros(9),
+                        base.disturbance_params, G0_constant=True)
+    r = simulate(plant, SYNC, None, [1, 2, 3], [0, 0, 0], T=1.0, dt=1e-3)
+    assert r.status == "singular_G0" and r.t_fail == 0.0
