@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import time
 from pathlib import Path
 
 import numba
@@ -20,7 +21,8 @@ def _cache_dir() -> Path:
     Numba checks only the timestamp of the file that defines a cached function,
     not of the functions it calls from other modules, so after an edit to (say)
     a control law the cached simulator loop would still run the old law.  Keying
-    the whole cache on ftsc's sources rules that out; older caches are removed.
+    the whole cache on ftsc's sources rules that out.  Caches of other versions
+    untouched for a week are removed.
     """
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
@@ -30,8 +32,13 @@ def _cache_dir() -> Path:
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftsc"
     current = base / f"numba-{numba.__version__}-{h.hexdigest()[:16]}"
     if base.is_dir():
+        week_ago = time.time() - 7 * 86400
         for old in base.glob("numba-*"):
-            if old != current:
+            try:
+                stale = old != current and old.stat().st_mtime < week_ago
+            except OSError:
+                continue
+            if stale:
                 shutil.rmtree(old, ignore_errors=True)
     return current
 

@@ -25,6 +25,7 @@ __all__ = [
     "path_length_ratio",
     "ratio_persistence_deviation",
     "observer_settling_time",
+    "observer_tolerance",
     "summarize",
 ]
 
@@ -134,6 +135,15 @@ def ratio_persistence_deviation(result, t_start, t_end) -> float:
                 dev = np.abs(X[:, a] / X[:, b] - c) / abs(c)
             worst = max(worst, float(np.nanmax(dev)))
     return worst
+
+
+def observer_tolerance(k3, dt, floor=1e-2) -> float:
+    """Level of ||z1 - Delta|| at which the observer counts as settled: max(floor, 5 k3 dt).
+
+    With a fixed step the sign term of (13) leaves a chattering residue of order
+    k3 dt in z1, so a fixed level would never be reached at a coarse dt.
+    """
+    return max(floor, 5.0 * k3 * dt)
 
 
 def observer_settling_time(result, tol=1e-2) -> float:

@@ -28,6 +28,7 @@ from .batch import simulate_batch
 from .controllers import ElementwiseController, SynchronizedController
 from .params import FTSCParams, table2
 from .plants import table2_plant
+from .metrics import observer_tolerance
 from .simulate import _check_positive_number
 
 __all__ = ["sample_initial_states", "run_montecarlo", "MonteCarloResult", "radius_sweep"]
@@ -174,7 +175,7 @@ def run_chunk(spec: dict, start: int, m: int) -> dict:
                                            sphere=spec["sphere"], x2_radius=spec["x2_radius"],
                                            sigma=params.disturbance.sigma, delta0=plant.eval_disturbance(0.0),
                                            n=plant.n)
-    obs_tol = max(1e-2, 5 * params.observer.k3 * spec["dt"])
+    obs_tol = observer_tolerance(params.observer.k3, spec["dt"])
     br = simulate_batch(plant, cls.from_params(params), params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
                         T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol)
     return {"x1_0": X1, "x2_0": X2, "z1_0": Z1, "settling_times": br.settling_times,
@@ -184,8 +185,10 @@ def run_chunk(spec: dict, start: int, m: int) -> dict:
 
 def run_montecarlo(n, radius, *, controller="sync", params: FTSCParams | None = None, T=10.0, dt=1e-4,
                    seed=0, sphere=False, x2_radius=None, tol=1e-4, bound=None, chunk=1000,
-                   progress=sys.stderr, plant=None, out=None, scheduler=None) -> MonteCarloResult:
-    """Certify T_c over ``n`` random initial states of radius ``radius`` (see the module docstring).
+                   progress=sys.stderr, out=None, scheduler=None) -> MonteCarloResult:
+    """Certify T_c for the Table 2 plant over ``n`` random initial states of radius ``radius``.
+
+    (For other plants, use :func:`ftsc.batch.simulate_batch` directly.)
 
     ``bound`` (default T_c of (37) for ``params``) is the bound checked; a
     settling time above it -- or no settling by T -- is a violation.
@@ -205,8 +208,6 @@ def run_montecarlo(n, radius, *, controller="sync", params: FTSCParams | None = 
     params = params or table2()
     if controller not in ("sync", "elementwise"):
         raise ValueError(f"controller must be 'sync' or 'elementwise', got {controller!r}")
-    if plant is not None and plant.name != "Table 2 plant":
-        raise ValueError("run_montecarlo simulates the Table 2 plant; use ftsc.batch.simulate_batch for other plants")
     T = _check_pos("T", T)
     dt = _check_pos("dt", dt)
     cb, cl = params.controller_bound(), params.classical_controller_bound()
@@ -239,7 +240,7 @@ def run_montecarlo(n, radius, *, controller="sync", params: FTSCParams | None = 
         map_chunks(scheduler, spec, [(c, starts[c], sizes[c]) for c in pending], finished)
     parts = [results[c] for c in range(len(starts))]
     cat = lambda k: np.concatenate([p[k] for p in parts])
-    settings = dict(spec, observer_tol=max(1e-2, 5 * params.observer.k3 * dt), sigma=params.disturbance.sigma,
+    settings = dict(spec, observer_tol=observer_tolerance(params.observer.k3, dt), sigma=params.disturbance.sigma,
                     chunks=len(starts), chunks_reused=len(starts) - len(pending))
     return MonteCarloResult(x1_0=cat("x1_0"), x2_0=cat("x2_0"), z1_0=cat("z1_0"),
                             settling_times=cat("settling_times"),

@@ -24,6 +24,7 @@ from .controllers import ElementwiseController, SynchronizedController
 from .metrics import (
     first_time_below,
     observer_settling_time,
+    observer_tolerance,
     ratio_persistence_deviation,
     summarize,
 )
@@ -89,9 +90,7 @@ def compute(*, dt=1e-5, T=20.0, save_every=None, progress=print, fig7_points=241
             raise RuntimeError(f"{name} run failed: {runs[name].message}")
     progress("[3/4] metrics, bounds (49)-(50) and the Fig. 7 sweep ...")
     sync, ew = runs["sync"], runs["elementwise"]
-    # Euler leaves a chattering residue of order k3 dt in z1: the observer counts as settled
-    # below max(OBS_TOL, 5 k3 dt)
-    obs_tol = max(OBS_TOL, 5 * params.observer.k3 * dt)
+    obs_tol = observer_tolerance(params.observer.k3, dt, OBS_TOL)
     ms, me = summarize(sync, TOL, REL_TOL, obs_tol), summarize(ew, TOL, REL_TOL, obs_tol)
     t_ob = observer_settling_time(sync, obs_tol)
     if not math.isfinite(t_ob):
