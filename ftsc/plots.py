@@ -180,9 +180,9 @@ def plot_trajectories(sync, ew, t_ob=None):
     ax.plot([x0[0], 0], [x0[1], 0], [x0[2], 0], color="k", ls=":", lw=1, label="straight line to the origin")
     ax.scatter(*x0, color="k", s=15)
     ax.scatter(0, 0, 0, color="k", marker="x", s=30)
-    ax.set_xlabel("$x_{1,1}$")
-    ax.set_ylabel("$x_{1,2}$")
-    ax.set_zlabel("$x_{1,3}$")
+    ax.set_xlabel("$x_{1,1}$ (position units)")
+    ax.set_ylabel("$x_{1,2}$ (position units)")
+    ax.set_zlabel("$x_{1,3}$ (position units)")
     ax.legend(fontsize=8, loc="upper left")
     ax.set_title("Fig. 5 - trajectories of $x_1$")
     return fig
