@@ -180,7 +180,8 @@ def simulate(plant: AffinePlant | None = None, controller=None, observer=None, x
         Default ``'sync'`` with Table 2 gains.
     observer : ObserverGains or False, optional
         Observer gains (default Table 2).  ``False`` feeds the controller the true
-        disturbance (an ideal estimate) while still integrating no observer.
+        disturbance (an ideal estimate); z0 and z1 are then integrated with zero
+        gains and play no part in the loop.
     x1_0, x2_0 : array_like, shape (n,)
         Initial state.
     T, dt : float
