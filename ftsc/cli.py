@@ -4,6 +4,7 @@
 ``ftsc simulate``  one closed-loop run and its metrics.
 ``ftsc reproduce`` the paper's simulation section (Figures 1-7, (49)-(50)).
 ``ftsc montecarlo`` Monte Carlo certification of T_c.
+``ftsc design``    gains for a required settling-time bound.
 
 Bad input exits with status 2 and a one-line message on stderr.
 """
@@ -174,6 +175,26 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+# ---------------------------------------------------------------- design ----
+
+
+def _cmd_design(args) -> int:
+    from .design import design_for_deadline
+
+    params = _params_from(args)
+    d = design_for_deadline(params, args.deadline, observer_share=args.observer_share)
+    if args.json:
+        print(json.dumps(d.as_dict()))
+        return 0
+    old, new = params.to_flat(), d.params.to_flat()
+    print(f"deadline {d.deadline:g} s: T_c (37) = {d.T_c:.4f} s with T_ob (14) = {d.T_ob:.4f} s")
+    print(f"controller gains x {d.controller_scale:.6g}, observer gains x {d.observer_scale:.6g}")
+    for k in new:
+        mark = "" if new[k] == old[k] else f"   (was {old[k]:.6g})"
+        print(f"  --{k} {new[k]:.6g}{mark}")
+    return 0
+
+
 # ------------------------------------------------------------ montecarlo ----
 
 
@@ -289,6 +310,14 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--force", action="store_true",
                     help="replace --out even if it holds something other than a previous reproduction")
     pr.set_defaults(func=_cmd_reproduce)
+
+    pd = sub.add_parser("design", help="scale the gains so that the bound T_c (37) meets a deadline")
+    pd.add_argument("--deadline", type=_positive, required=True, help="required settling-time bound in s")
+    pd.add_argument("--observer-share", dest="observer_share", type=_num, default=0.25,
+                    help="largest share of the deadline left to the observer bound T_ob (default 0.25)")
+    pd.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_param_flags(pd)
+    pd.set_defaults(func=_cmd_design)
 
     pm = sub.add_parser("montecarlo", help="Monte Carlo certification of the settling-time bound T_c (37)")
     pm.add_argument("--n", type=_pos_int, required=True, help="number of trajectories")

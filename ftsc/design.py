@@ -1,0 +1,103 @@
+"""Gain design for a required settling time, from the bound T_c (37) of [1].
+
+The bound is ``T_c = T_ob + gamma_c1 + gamma_c2``.  Lemma 1's integral scales
+exactly in time: ``gamma(k alpha, k beta, p, g, 1) = gamma(alpha, beta, p, g, 1) / k``,
+so multiplying ``alpha1, beta1, alpha2, beta2`` by ``kappa`` divides
+``gamma_c1 + gamma_c2`` by ``kappa`` and leaves the exponents, eps and the
+observer alone.  ``T_ob`` (14) is not a pure scaling of the gains (conditions
+(16) involve delta), but it decreases monotonically when ``k1, k2, k3`` are all
+multiplied by the same factor, so that factor is found by bisection.
+
+References
+----------
+Lemma 1, Theorems 2-3, (14)-(16), (37) of [1].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .params import FTSCParams
+
+__all__ = ["design_for_deadline", "Design"]
+
+
+@dataclass(frozen=True)
+class Design:
+    """Result of :func:`design_for_deadline`."""
+
+    params: FTSCParams
+    deadline: float
+    T_c: float
+    T_ob: float
+    controller_scale: float
+    observer_scale: float
+
+    def as_dict(self) -> dict:
+        return {"deadline": self.deadline, "T_c": self.T_c, "T_ob": self.T_ob,
+                "controller_scale": self.controller_scale, "observer_scale": self.observer_scale,
+                "params": self.params.to_flat()}
+
+
+def _scale_observer(p: FTSCParams, s: float) -> FTSCParams:
+    o = p.observer
+    return p.replace(k1=s * o.k1, k2=s * o.k2, k3=s * o.k3)
+
+
+def _t_ob(p: FTSCParams, s: float) -> float:
+    try:
+        return _scale_observer(p, s).observer_bound().T_ob
+    except ValueError:  # (16) fails at this scale
+        return math.inf
+
+
+def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: float = 0.25) -> Design:
+    """Scale the gains of ``params`` so that the bound T_c (37) equals ``deadline``.
+
+    The observer gets at most ``observer_share`` of the deadline: if its bound
+    T_ob (14) is larger, ``k1, k2, k3`` are multiplied by a common factor (found by
+    bisection) until ``T_ob = observer_share * deadline``; it is never slowed
+    down.  Then ``alpha1, beta1, alpha2, beta2`` are multiplied by
+    ``kappa = (gamma_c1 + gamma_c2) / (deadline - T_ob)`` (below 1 for a loose
+    deadline), so that ``T_c = deadline`` exactly.  Exponents, eps, sigma and delta
+    are kept.
+
+    Raises
+    ------
+    ValueError
+        ``deadline`` not finite and > 0, or ``observer_share`` not in (0, 1).
+    """
+    try:
+        D = float(deadline)
+    except (TypeError, ValueError):
+        raise TypeError(f"deadline must be a number, got {deadline!r}") from None
+    if not math.isfinite(D) or D <= 0:
+        raise ValueError(f"deadline must be finite and > 0, got deadline = {deadline!r}")
+    if not 0 < observer_share < 1:
+        raise ValueError(f"observer_share must satisfy 0 < observer_share < 1, got {observer_share!r}")
+    cb = params.controller_bound()
+    s_obs = 1.0
+    p_obs = params
+    target = observer_share * D
+    if cb.T_ob > target:  # speed the observer up to its share of the deadline
+        lo, hi = 1.0, 2.0
+        while _t_ob(params, hi) > target:
+            hi *= 2.0
+            if hi > 1e12:
+                raise ValueError(f"no observer gains reach T_ob = {target:g} s (deadline {D:g} s)")
+        for _ in range(200):
+            mid = math.sqrt(lo * hi)
+            if _t_ob(params, mid) > target:
+                lo = mid
+            else:
+                hi = mid
+        s_obs = hi
+        p_obs = _scale_observer(params, s_obs)
+    T_ob = p_obs.observer_bound().T_ob
+    kappa = (cb.gamma_c1 + cb.gamma_c2) / (D - T_ob)
+    m, r = p_obs.manifold, p_obs.reaching
+    out = p_obs.replace(alpha1=kappa * m.alpha1, beta1=kappa * m.beta1,
+                        alpha2=kappa * r.alpha2, beta2=kappa * r.beta2)
+    return Design(params=out, deadline=D, T_c=out.controller_bound().T_c, T_ob=T_ob,
+                  controller_scale=kappa, observer_scale=s_obs)
