@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 from .params import FTSCParams
+from .simulate import _check_positive_number
 
 __all__ = ["design_for_deadline", "Design"]
 
@@ -68,12 +69,7 @@ def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: 
     ValueError
         ``deadline`` not finite and > 0, or ``observer_share`` not in (0, 1).
     """
-    try:
-        D = float(deadline)
-    except (TypeError, ValueError):
-        raise TypeError(f"deadline must be a number, got {deadline!r}") from None
-    if not math.isfinite(D) or D <= 0:
-        raise ValueError(f"deadline must be finite and > 0, got deadline = {deadline!r}")
+    D = _check_positive_number("deadline", deadline)
     if not 0 < observer_share < 1:
         raise ValueError(f"observer_share must satisfy 0 < observer_share < 1, got {observer_share!r}")
     cb = params.controller_bound()

@@ -42,9 +42,6 @@ def _check_int(name, v, lo=1):
     return int(v)
 
 
-_check_pos = _check_positive_number
-
-
 def _ball(rng, n, radius, sphere):
     d = rng.standard_normal(n)
     d /= np.linalg.norm(d)
@@ -56,7 +53,7 @@ def sample_initial_states(n_traj, radius, *, seed=0, start=0, sphere=False, x2_r
                           delta0=None, n=3):
     """Initial states of trajectories ``start .. start + n_traj - 1``: (x1, x2, z0, z1), each (n_traj, n)."""
     n_traj = _check_int("n", n_traj)
-    radius = _check_pos("radius", radius)
+    radius = _check_positive_number("radius", radius)
     x2r = radius if x2_radius is None else float(x2_radius)
     if not (x2r >= 0 and math.isfinite(x2r)):
         raise ValueError(f"x2_radius must be finite and >= 0, got {x2_radius!r}")
@@ -203,15 +200,15 @@ def run_montecarlo(n, radius, *, controller="sync", params: FTSCParams | None = 
     from .checkpoint import ChunkStore
 
     n = _check_int("n", n)
-    radius = _check_pos("radius", radius)
+    radius = _check_positive_number("radius", radius)
     chunk = _check_int("chunk", chunk)
     params = params or table2()
     if controller not in ("sync", "elementwise"):
         raise ValueError(f"controller must be 'sync' or 'elementwise', got {controller!r}")
-    T = _check_pos("T", T)
-    dt = _check_pos("dt", dt)
+    T = _check_positive_number("T", T)
+    dt = _check_positive_number("dt", dt)
     cb, cl = params.controller_bound(), params.classical_controller_bound()
-    bound = cb.T_c if bound is None else _check_pos("bound", bound)
+    bound = cb.T_c if bound is None else _check_positive_number("bound", bound)
     spec = _run_spec(n, radius, controller, params, T, dt, seed, sphere, x2_radius, tol, chunk)
     starts = list(range(0, n, chunk))
     sizes = [min(chunk, n - s) for s in starts]

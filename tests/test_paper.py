@@ -92,13 +92,11 @@ def test_verdicts_claims_that_do_not_hold():
     s.update(sync_spread_relative=0.5, energy_sync=130.0, elementwise_settling_instants=[2.1, 4.5, 5.5],
              ratio_persistence_deviation_after_T_ob=0.02, T_c=9.5, path_ratio_sync=1.3,
              fig7_ratio=[0.9, 1.2, 6.0], sync_settling_instant=11.0)
-    rows = {r["claim"].split(":")[0].split(" (")[0]: r for r in verdicts(s)}
     holds = [r["holds"] for r in verdicts(s)]
     assert holds[0] is False and holds[1] is False and holds[2] is False
     assert holds[3] == "partly"           # constant only after s = 0
     assert holds[4] is False and holds[5] is False and holds[7] is False and holds[8] is False
     assert "6.3 s not matched (-0.80 s)" in verdicts(s)[1]["verdict"]
-    assert rows
 
 
 def test_refuses_foreign_folder(tmp_path):
