@@ -79,6 +79,9 @@ class ChunkStore:
         else:
             _write_atomic(path, lambda f: f.write((json.dumps(self.manifest, indent=2) + "\n").encode()))
         self.recomputed: list[int] = []
+        # a killed run may leave the temporary file of the chunk it was writing
+        for tmp in self.chunks.glob(".chunk_*.tmp"):
+            tmp.unlink(missing_ok=True)
 
     def path(self, c: int) -> Path:
         return self.chunks / f"chunk_{c:05d}.npz"

@@ -67,7 +67,8 @@ def test_gamma_lemma3_errata9_equivalence(a1, b1, p1, g1):
        st.floats(0.3, 3.0))
 @settings(max_examples=300, deadline=None)
 def test_gamma_strictly_below_polyakov(a, b, p, g, chi):
-    if not (p * chi < 1 < g * chi):
+    # away from p*chi = 1 and g*chi = 1, where both bounds diverge and 1 - p*chi cancels
+    if not (p * chi < 1 - 1e-9 and g * chi > 1 + 1e-9):
         return
     assert gamma(a, b, p, g, chi) < polyakov_bound(a, b, p, g, chi)
 

@@ -49,7 +49,10 @@ def test_corrupt_chunk_is_recomputed(tmp_path, reference):
     raw = bytearray(other.read_bytes())
     raw[-200] ^= 0xFF                                 # flipped byte
     other.write_bytes(bytes(raw))
+    stray = tmp_path / "chunks" / ".chunk_00001.npz.abc123.tmp"   # left by a killed writer
+    stray.write_bytes(b"half a chunk")
     c = run_montecarlo(**RUN, out=tmp_path)
+    assert not stray.exists()
     _same(c, reference)
     assert c.settings["chunks_reused"] in (4, 5)     # the damaged ones were recomputed
 
@@ -72,7 +75,7 @@ def test_cli_mismatch_exit_2(tmp_path):
 def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
     ref_dir = tmp_path / "ref"
     out = tmp_path / "run"
-    args = ["montecarlo", "--n", "60", "--radius", "30", "--T", "6", "--dt", "2e-4", "--seed", "4",
+    args = ["montecarlo", "--n", "90", "--radius", "30", "--T", "6", "--dt", "1e-4", "--seed", "4",
             "--chunk", "3", "--json"]
     ref = subprocess.run([sys.executable, "-m", "ftsc.cli", *args, "--out", str(ref_dir)],
                          capture_output=True, text=True, check=True)
@@ -84,7 +87,7 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
     p.send_signal(sig)
     p.wait(timeout=60)
     done = {f.name: f.stat().st_mtime_ns for f in (out / "chunks").glob("chunk_*.npz")}
-    assert 3 <= len(done) < 20, "the run was not interrupted midway"
+    assert 3 <= len(done) < 30, "the run was not interrupted midway"
     r = subprocess.run([sys.executable, "-m", "ftsc.cli", *args, "--out", str(out)],
                        capture_output=True, text=True, check=True)
     a, b = json.loads(ref.stdout), json.loads(r.stdout)
