@@ -1,8 +1,15 @@
 """ftsc: fixed-time-synchronized control (Jiang, Ge, Ji, Li).
 
-Public API (everything else is private).
+Public API (everything else is private).  The submodules ``ftsc.batch``,
+``ftsc.montecarlo``, ``ftsc.design``, ``ftsc.plots``, ``ftsc.metrics`` and
+``ftsc.paper`` are reachable as attributes after ``import ftsc`` (loaded on
+first use); importing ftsc never changes the matplotlib backend.
 """
 
+import importlib as _importlib
+
+from ._version import __version__
+from ._checks import FTSCWarning, InputError, InputTypeError, InputValueError
 from .bounds import (
     ClassicalControllerBound,
     ControllerBound,
@@ -23,13 +30,32 @@ from .params import (
     table2,
 )
 from .signs import sig_c, sig_n, sign_c, sign_n
-from .observer import observer_rhs
-from .controllers import ElementwiseController, SynchronizedController, ZeroInput
+from .observer import IdealEstimate, observer_rhs
+from .controllers import (
+    Controller,
+    ElementwiseController,
+    SynchronizedController,
+    ZeroInput,
+    table2_controller,
+)
 from .plants import AffinePlant, SinusoidalDisturbance, linear_plant, table2_disturbance, table2_plant
+from ._kernel import Status
 from .simulate import SimulationResult, simulate
-from . import metrics
 
-__version__ = "0.1.0"
+_SUBMODULES = ("batch", "montecarlo", "design", "plots", "metrics", "paper", "checkpoint", "distributed", "cli")
+
+
+def __getattr__(name):
+    if name in _SUBMODULES:
+        return _importlib.import_module(f".{name}", __name__)
+    if name in ("simulate_batch", "BatchResult"):
+        return getattr(_importlib.import_module(".batch", __name__), name)
+    raise AttributeError(f"module 'ftsc' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_SUBMODULES) | {"simulate_batch", "BatchResult"})
+
 
 __all__ = [
     "sign_c", "sig_c", "sign_n", "sig_n",
@@ -37,8 +63,10 @@ __all__ = [
     "ObserverBound", "ControllerBound", "ClassicalControllerBound",
     "ObserverGains", "SlidingManifold", "ReachingLaw", "DisturbanceBounds", "FTSCParams",
     "table2", "TABLE2_SIGMA",
-    "observer_rhs", "SynchronizedController", "ElementwiseController", "ZeroInput",
+    "observer_rhs", "IdealEstimate",
+    "Controller", "SynchronizedController", "ElementwiseController", "ZeroInput", "table2_controller",
     "AffinePlant", "SinusoidalDisturbance", "linear_plant", "table2_plant", "table2_disturbance",
-    "simulate", "SimulationResult", "metrics",
+    "simulate", "SimulationResult", "Status", "simulate_batch", "BatchResult",
+    "InputError", "InputValueError", "InputTypeError", "FTSCWarning",
     "__version__",
 ]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["njit", "njit_leaf", "prange"]
+__all__ = ["njit", "njit_leaf", "prange", "is_compiled"]
 
 prange = numba.prange
 
@@ -70,3 +70,8 @@ def njit_leaf(func=None, **kwargs):
     """
     kwargs.setdefault("_nrt", False)
     return njit(func, **kwargs)
+
+
+def is_compiled(f) -> bool:
+    """True for a ``numba.njit`` function (it runs inside the compiled loop)."""
+    return isinstance(f, numba.core.registry.CPUDispatcher)

@@ -1,79 +1,124 @@
-"""The one simulator kernel: zero-order-hold control, fixed-step integration.
+"""The seam between the drivers and the compiled loop: :class:`Kernel`.
 
-Every simulation in ftsc runs the loop written once in :func:`_run_source`; the
-state of a trajectory is a (4, n) array with rows x1, x2, z0, z1.  The loop calls
-the plant functions and the control law by the global names ``F0``, ``G0F``,
-``DIST`` and ``LAW``:
+The step loop is written once (:func:`_loop_source`) and specialised by binding
+the plant functions and the control law to the global names ``F0``, ``G0F``,
+``DIST`` and ``LAW`` of a copy of the template (:func:`_clone`); that is the one
+way that keeps Numba's disk cache, inlining and a loop without reference
+counting.  Three kinds of binding exist:
 
-* :data:`run_builtin` binds them to the built-in plants and laws (selected by a
-  code in the last entry of each parameter array) and is compiled once and
-  cached on disk;
-* :func:`kernel_for` binds them to a user's functions: Numba-compiled ones give
-  a compiled loop (compiled on first use in each process; Numba cannot cache
-  code specialised on other jitted functions across processes), plain Python
-  ones run the same source in the interpreter.
+* **built-in**: every slot is a built-in plant function or law, dispatched on an
+  integer code; one loop, compiled once per install and cached on disk;
+* **compiled**: a slot holds a user's ``numba.njit`` function (called through a
+  thin adapter); the loop gets its own cache identity -- a qualname tagged with a
+  hash of the bound functions' module, qualname and source -- so two bindings
+  never share machine code, and a second process loads it from disk;
+* **python**: a slot holds a plain Python function; the same source runs in the
+  interpreter.
+
+Drivers (``simulate``, ``simulate_batch``, Monte Carlo) talk only to
+:class:`Kernel`, which packs the parameters, owns the built-in codes, runs the
+loop in segments of bounded wall time (so Ctrl-C stops a run within about a
+second and keeps what it computed) and prints one line when a compile starts.
+Nothing outside this module knows the loop's argument order.
 """
 
 from __future__ import annotations
 
+import enum
+import hashlib
+import inspect
 import math
+import os
+import sys
+import time
 import types
 
 import numba
-
 import numpy as np
+from numba.core import event as _event
 
-from ._jit import njit, njit_leaf
+from ._jit import is_compiled, njit, njit_leaf, prange
 from .observer import _observer_component
 
-STATUS_SUCCESS = 0
-STATUS_DIVERGED = 1
-STATUS_SINGULAR = 2
+__all__ = ["Kernel", "Status", "METHODS", "is_compiled"]
+
+
+class Status(enum.StrEnum):
+    """Outcome of a trajectory (a ``str``: JSON keeps the plain string)."""
+
+    SUCCESS = "success"
+    DIVERGED = "diverged"              #: non-finite state or control
+    SINGULAR_G0 = "singular_G0"        #: G0 numerically singular, (7) needs it invertible
+    NONFINITE_G0 = "nonfinite_G0"      #: G0 has a non-finite entry
+    PLANT_ERROR = "plant_error"        #: a plant function raised
+    CONTROLLER_ERROR = "controller_error"  #: the control law raised
+    INTERRUPTED = "interrupted"        #: stopped by Ctrl-C (SIGINT)
+
+
+# integer status codes of the compiled loop, in the order of _STATUS_OF
+ST_SUCCESS, ST_DIVERGED, ST_SINGULAR, ST_NONFINITE_G0, ST_PLANT, ST_LAW, ST_INTERRUPTED = range(7)
+_STATUS_OF = (Status.SUCCESS, Status.DIVERGED, Status.SINGULAR_G0, Status.NONFINITE_G0,
+              Status.PLANT_ERROR, Status.CONTROLLER_ERROR, Status.INTERRUPTED)
+# which function failed (W_*), for the message
+W_NONE, W_F0, W_G0, W_DIST, W_LAW = range(5)
+_WHERE = {W_F0: "f0", W_G0: "G0", W_DIST: "disturbance", W_LAW: "the control law"}
 
 METHOD_EULER = 0
 METHOD_RK4 = 1
+METHODS = {"euler": METHOD_EULER, "rk4": METHOD_RK4}
+
+# layout of the integer options ``ip`` and float options ``fp`` of the loop
+IP_USE_OBS, IP_G0_CONST, IP_METHOD, IP_NSTEPS, IP_K1, IP_F0, IP_G0, IP_DIST, IP_LAW = range(9)
+IP_LEN = 9
+FP_DT, FP_OBS_TOL = range(2)
+FP_LEN = 2
+# per-trajectory carry between segments: integers ``ic`` and floats ``fc``
+IC_K, IC_STATUS, IC_KFAIL, IC_WHERE, IC_SAVED, IC_GDIAG = range(6)
+IC_LEN = 6
+FC_ENERGY, FC_LENGTH = range(2)
+FC_LEN = 2
 
 _SINGULAR_RTOL = 1e-13
+_SOLVE_OK, _SOLVE_SINGULAR, _SOLVE_NONFINITE = 0, 1, 2
+
+
+# ------------------------------------------------------------------ helpers
 
 
 @njit_leaf(inline="always")
 def _solve_neg(G, v, u, LU):
     """Solve ``G u = -v`` by Gaussian elimination with partial pivoting.
 
-    Returns False (and leaves u undefined) when G is numerically singular
-    (a pivot below 1e-13 times the largest entry) or not finite.
+    Returns 0 on success, 1 when G is numerically singular (a pivot below 1e-13
+    times the largest entry), 2 when G has a non-finite entry (u is then undefined).
     """
     n = v.shape[0]
     diagonal = True
     for i in range(n):
         for j in range(n):
+            if not (abs(G[i, j]) <= 1e300):
+                return _SOLVE_NONFINITE
             if i != j and G[i, j] != 0.0:
                 diagonal = False
     if diagonal:
         gmax = 0.0
         for i in range(n):
             a = abs(G[i, i])
-            if not (a <= 1e300):
-                return False
             if a > gmax:
                 gmax = a
         for i in range(n):
             if not (abs(G[i, i]) > _SINGULAR_RTOL * gmax):
-                return False
+                return _SOLVE_SINGULAR
             u[i] = -v[i] / G[i, i]
-        return True
+        return _SOLVE_OK
     gmax = 0.0
     for i in range(n):
         u[i] = -v[i]
         for j in range(n):
             LU[i, j] = G[i, j]
             a = abs(G[i, j])
-            if not (a <= 1e300):
-                return False
             if a > gmax:
                 gmax = a
-    if gmax == 0.0:
-        return False
     tol = _SINGULAR_RTOL * gmax
     for k in range(n):
         p = k
@@ -84,7 +129,7 @@ def _solve_neg(G, v, u, LU):
                 best = a
                 p = i
         if best <= tol:
-            return False
+            return _SOLVE_SINGULAR
         if p != k:
             for j in range(n):
                 tmp = LU[k, j]
@@ -105,12 +150,12 @@ def _solve_neg(G, v, u, LU):
         for j in range(k + 1, n):
             acc -= LU[k, j] * u[j]
         u[k] = acc / LU[k, k]
-    return True
+    return _SOLVE_OK
 
 
 @njit_leaf
 def _diagonal_inverse(G, ginv):
-    """If G is diagonal and not singular (as judged by :func:`_solve_neg`), write 1/G_ii; else False."""
+    """1/G_ii into ginv if G is diagonal, finite and not singular (as judged by :func:`_solve_neg`)."""
     n = G.shape[0]
     gmax = 0.0
     for i in range(n):
@@ -129,24 +174,23 @@ def _diagonal_inverse(G, ginv):
 
 
 @njit_leaf(inline="always")
-def _deriv(Ys, s_in, fv, G, d, u, og, K, s_out):
-    """d/dt [x1, x2, z0, z1] of plant (7) and observer (13) with u held.
+def _deriv(Y, fv, G, d, u, og, K, s):
+    """d/dt [x1, x2, z0, z1] of plant (7) and observer (13) with u held, into ``K[s]``.
 
-    Reads the state ``Ys[s_in]`` (rows x1, x2, z0, z1), writes ``K[s_out]``;
-    fv = f0, G = G0 and d = Delta sampled at that state.  Element-wise, so no
-    array views are created in the loop.
+    ``Y`` is the (4, n) state (rows x1, x2, z0, z1); fv = f0, G = G0 and
+    d = Delta sampled at that state.
     """
     n = fv.shape[0]
     for i in range(n):
         acc = fv[i]
         for j in range(n):
             acc += G[i, j] * u[j]
-        x2i = Ys[s_in, 1, i]
-        K[s_out, 0, i] = x2i
-        K[s_out, 1, i] = acc + d[i]
-        dz0, dz1 = _observer_component(Ys[s_in, 2, i] - x2i, Ys[s_in, 3, i], acc, og[0], og[1], og[2], og[3])
-        K[s_out, 2, i] = dz0
-        K[s_out, 3, i] = dz1
+        x2i = Y[1, i]
+        K[s, 0, i] = x2i
+        K[s, 1, i] = acc + d[i]
+        dz0, dz1 = _observer_component(Y[2, i] - x2i, Y[3, i], acc, og[0], og[1], og[2], og[3])
+        K[s, 2, i] = dz0
+        K[s, 3, i] = dz1
 
 
 @njit_leaf(inline="always")
@@ -166,85 +210,123 @@ def _finite2(a):
     return True
 
 
-# Bound per variant by _clone (see the module docstring); None in the plain source.
-F0 = G0F = DIST = LAW = LOOP = None
+@njit_leaf(inline="always")
+def _save(j, t, Y, u, d, energy, length, T_out, Y_out, U_out, D_out, E_out, L_out):
+    T_out[j] = t
+    for r in range(4):
+        for i in range(Y.shape[1]):
+            Y_out[j, r, i] = Y[r, i]
+    for i in range(Y.shape[1]):
+        U_out[j, i] = u[i]
+        D_out[j, i] = d[i]
+    E_out[j] = energy
+    L_out[j] = length
 
 
-def _run_source(f0p, g0p, dp, cp, og, use_obs, g0_const, y0, dt, nsteps, method, save_k,
-         T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars):
-    """Simulate one trajectory: the single loop behind every simulator in ftsc.
+# ------------------------------------------------------------ the template
 
-    Zero-order hold: at each step the plant functions and the law are sampled at
-    (x, t_k), u = -G0^-1 v is held, and [x1, x2, z0, z1] advance by Euler
-    (method 0) or RK4 (method 1).  The plant functions and the law are called
-    here directly (not through helpers) so Numba compiles them into the loop.
+# Bound per variant by _clone; None in the plain source.
+F0 = G0F = DIST = LAW = LOOP = RUN = None
 
-    ``y0`` is (4, n): rows x1, x2, z0, z1.  Saves at the step indices ``save_k``
-    (increasing) into ``T_out``, ``Y_out`` (n_saved, 4, n), ``U_out``, ``D_out``,
-    ``E_out``, ``L_out``.  Online metrics (for runs that save nothing):
-    ``last_above[i]`` is the last step at which |x1_i| > tol[i] (-1 if never),
-    ``last_above[n]`` the last step at which ||z1 - Delta|| > obs_tol;
-    ``out_scalars`` receives [energy, path length] at the end.
 
-    Returns ``(status, k, n_saved)``: k is the step at which a failure happened.
+def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_above,
+                 save_k, T_out, Y_out, U_out, D_out, E_out, L_out, fv, LU, d, v, u, K, Yt):
+    """Advance one trajectory from step ``ic[IC_K]`` up to step ``ip[IP_K1]`` (exclusive).
+
+    Zero-order hold: at step k the plant functions and the law are sampled at
+    (x(t_k), t_k), u = -G0^-1 v is held, and [x1, x2, z0, z1] advance by Euler
+    or RK4.  Step ``nsteps`` only samples (the final state).  Everything a later
+    segment needs is carried in ``Y`` (state), ``G``/``ginv`` (a constant G0),
+    ``ic``/``fc`` (step, status, saved count, energy, path length) and
+    ``last_above`` (online settling metrics: the last step at which
+    |x1_i| > tol_i, and at which ||z1 - Delta|| > obs_tol), so splitting a run
+    into segments does not change a bit of it.  On a failure while sampling step
+    k (a function raised, G0 singular or not finite, u not finite) the sample at
+    t_k is saved as the last one (u and Delta as far as computed, NaN beyond).
     """
-    n = y0.shape[1]
-    # YS[0] is the state, YS[1] the RK4 stage state; all work arrays are made here, once,
-    # so the loop itself allocates nothing (it is compiled without reference counting).
-    YS = np.empty((2, 4, n))
-    YS[0] = y0
-    return LOOP(f0p, g0p, dp, cp, og, use_obs, g0_const, YS, dt, nsteps, method, save_k,
-                T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars,
-                np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
-                np.empty((4, 4, n)), np.empty(n))
-
-
-def _loop_source(f0p, g0p, dp, cp, og, use_obs, g0_const, YS, dt, nsteps, method, save_k,
-                 T_out, Y_out, U_out, D_out, E_out, L_out, tol, obs_tol, last_above, out_scalars,
-                 fv, G, LU, d, v, u, K, ginv):
-    """The step loop of :func:`_run_source` (work arrays passed in).
-
-    With ``g0_const`` (a plant whose G0 does not change) G0 is sampled once; if
-    it is diagonal its reciprocal is kept and u = -v * G0^-1 costs n products.
-    """
-    gdiag = False
-    n = YS.shape[2]
-    Y = YS[0]
-    x1 = YS[0, 0]
-    x2 = YS[0, 1]
-    z1 = YS[0, 3]
-    yt1 = YS[1, 0]
-    yt2 = YS[1, 1]
-    nstages = 1 if method == 0 else 4
-    for i in range(n + 1):
-        last_above[i] = -1
-    energy = 0.0
-    length = 0.0
-    j = 0
-    status = STATUS_SUCCESS
-    kfail = nsteps
-    for k in range(nsteps + 1):
+    n = Y.shape[1]
+    use_obs = ip[IP_USE_OBS] != 0
+    g0_const = ip[IP_G0_CONST] != 0
+    nstages = 1 if ip[IP_METHOD] == METHOD_EULER else 4
+    nsteps = ip[IP_NSTEPS]
+    k1 = ip[IP_K1]
+    cf0 = ip[IP_F0]
+    cg0 = ip[IP_G0]
+    cdist = ip[IP_DIST]
+    claw = ip[IP_LAW]
+    dt = fp[FP_DT]
+    obs_tol = fp[FP_OBS_TOL]
+    x1 = Y[0]
+    x2 = Y[1]
+    z1 = Y[3]
+    yt1 = Yt[0]
+    yt2 = Yt[1]
+    gdiag = ic[IC_GDIAG] != 0
+    energy = fc[FC_ENERGY]
+    length = fc[FC_LENGTH]
+    j = ic[IC_SAVED]
+    nsave = save_k.shape[0]
+    status = ST_SUCCESS
+    where = W_NONE
+    stage = 0   # how far the sampling of step k got (for the failure sample)
+    k = ic[IC_K]
+    while k < k1:
         t = k * dt
         # ---- sample and hold the controller
-        F0(x1, x2, t, f0p, fv)
+        stage = 0
+        failed = False
+        try:
+            F0(cf0, x1, x2, t, f0p, fv)
+        except Exception:  # noqa: BLE001 - a user function; reported with its message by the driver
+            failed = True
+        if failed:
+            status = ST_PLANT
+            where = W_F0
+            break
+        stage = 1
         if k == 0 or not g0_const:
-            G0F(x1, x2, t, g0p, G)
+            try:
+                G0F(cg0, x1, x2, t, g0p, G)
+            except Exception:  # noqa: BLE001
+                failed = True
+            if failed:
+                status = ST_PLANT
+                where = W_G0
+                break
             gdiag = g0_const and _diagonal_inverse(G, ginv)
-        DIST(t, dp, d)
-        if use_obs:
-            LAW(x1, x2, z1, fv, cp, v)
-        else:
-            LAW(x1, x2, d, fv, cp, v)  # ideal estimate: the true Delta
+        stage = 2
+        try:
+            DIST(cdist, t, dp, d)
+        except Exception:  # noqa: BLE001
+            failed = True
+        if failed:
+            status = ST_PLANT
+            where = W_DIST
+            break
+        stage = 3
+        try:
+            if use_obs:
+                LAW(claw, x1, x2, z1, fv, cp, v)
+            else:
+                LAW(claw, x1, x2, d, fv, cp, v)  # ideal estimate: the true Delta
+        except Exception:  # noqa: BLE001
+            failed = True
+        if failed:
+            status = ST_LAW
+            where = W_LAW
+            break
+        stage = 4
         if gdiag:
             for i in range(n):
                 u[i] = -v[i] * ginv[i]
-        elif not _solve_neg(G, v, u, LU):
-            status = STATUS_SINGULAR
-            kfail = k
-            break
+        else:
+            solved = _solve_neg(G, v, u, LU)
+            if solved != _SOLVE_OK:
+                status = ST_SINGULAR if solved == _SOLVE_SINGULAR else ST_NONFINITE_G0
+                break
+        stage = 5
         if not _finite(u):
-            status = STATUS_DIVERGED
-            kfail = k
+            status = ST_DIVERGED
             break
         # ---- online metrics and saving
         ee = 0.0
@@ -255,18 +337,11 @@ def _loop_source(f0p, g0p, dp, cp, og, use_obs, g0_const, YS, dt, nsteps, method
             ee += e * e
         if ee > obs_tol * obs_tol:
             last_above[n] = k
-        if j < save_k.shape[0] and k == save_k[j]:
-            T_out[j] = t
-            for r in range(4):
-                for i in range(n):
-                    Y_out[j, r, i] = YS[0, r, i]
-            for i in range(n):
-                U_out[j, i] = u[i]
-                D_out[j, i] = d[i]
-            E_out[j] = energy
-            L_out[j] = length
+        if j < nsave and k == save_k[j]:
+            _save(j, t, Y, u, d, energy, length, T_out, Y_out, U_out, D_out, E_out, L_out)
             j += 1
         if k == nsteps:
+            k += 1
             break
         uu = 0.0
         vv = 0.0
@@ -276,116 +351,519 @@ def _loop_source(f0p, g0p, dp, cp, og, use_obs, g0_const, YS, dt, nsteps, method
         energy += uu * dt
         length += math.sqrt(vv) * dt
         # ---- integrate plant and observer over [t, t + dt] with u held
-        _deriv(YS, 0, fv, G, d, u, og, K, 0)
+        _deriv(Y, fv, G, d, u, og, K, 0)
+        stage = 6
         for s in range(1, nstages):
             h = dt if s == 3 else 0.5 * dt
             for r in range(4):
                 for i in range(n):
-                    YS[1, r, i] = YS[0, r, i] + h * K[s - 1, r, i]
-            F0(yt1, yt2, t + h, f0p, fv)
-            if not g0_const:
-                G0F(yt1, yt2, t + h, g0p, G)
-            DIST(t + h, dp, d)
-            _deriv(YS, 1, fv, G, d, u, og, K, s)
+                    Yt[r, i] = Y[r, i] + h * K[s - 1, r, i]
+            try:
+                F0(cf0, yt1, yt2, t + h, f0p, fv)
+            except Exception:  # noqa: BLE001
+                failed = True
+                where = W_F0
+            if not failed and not g0_const:
+                try:
+                    G0F(cg0, yt1, yt2, t + h, g0p, G)
+                except Exception:  # noqa: BLE001
+                    failed = True
+                    where = W_G0
+            if not failed:
+                try:
+                    DIST(cdist, t + h, dp, d)
+                except Exception:  # noqa: BLE001
+                    failed = True
+                    where = W_DIST
+            if failed:
+                break
+            _deriv(Yt, fv, G, d, u, og, K, s)
+        if failed:
+            status = ST_PLANT
+            break
         if nstages == 1:
             for r in range(4):
                 for i in range(n):
-                    YS[0, r, i] += dt * K[0, r, i]
+                    Y[r, i] += dt * K[0, r, i]
         else:
             for r in range(4):
                 for i in range(n):
-                    YS[0, r, i] += dt / 6.0 * (K[0, r, i] + 2.0 * K[1, r, i] + 2.0 * K[2, r, i] + K[3, r, i])
+                    Y[r, i] += dt / 6.0 * (K[0, r, i] + 2.0 * K[1, r, i] + 2.0 * K[2, r, i] + K[3, r, i])
         if not _finite2(Y):
-            status = STATUS_DIVERGED
-            kfail = k + 1
+            status = ST_DIVERGED
+            stage = 7
+            k += 1
             break
-    out_scalars[0] = energy
-    out_scalars[1] = length
-    return status, kfail, j
+        k += 1
+    if status != ST_SUCCESS and stage < 6 and j < T_out.shape[0]:
+        # the state at t_k is intact: keep it as the last sample
+        for i in range(n):
+            if stage < 5:
+                u[i] = np.nan
+            if stage < 3:
+                d[i] = np.nan
+        _save(j, k * dt, Y, u, d, energy, length, T_out, Y_out, U_out, D_out, E_out, L_out)
+        j += 1
+    ic[IC_K] = k
+    ic[IC_STATUS] = status
+    ic[IC_KFAIL] = k if status != ST_SUCCESS else -1
+    ic[IC_WHERE] = where
+    ic[IC_SAVED] = j
+    ic[IC_GDIAG] = 1 if gdiag else 0
+    fc[FC_ENERGY] = energy
+    fc[FC_LENGTH] = length
 
 
-def _clone(fn, **bind):
+def _run_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_above,
+                save_k, T_out, Y_out, U_out, D_out, E_out, L_out):
+    """One trajectory segment: make the work arrays (the loop itself allocates nothing) and run it."""
+    n = Y.shape[1]
+    LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_above,
+         save_k, T_out, Y_out, U_out, D_out, E_out, L_out,
+         np.empty(n), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((4, 4, n)),
+         np.empty((4, n)))
+
+
+def _batch_source(f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, slot,
+                  save_k, Tk, Yk, Uk, Dk, Ek, Lk):
+    """Run one segment of every unfinished trajectory b (in parallel); ``slot[b] >= 0`` keeps its states."""
+    B = Y.shape[0]
+    n = Y.shape[2]
+    no_k = np.empty(0, np.int64)
+    for b in prange(B):
+        if IC[b, IC_STATUS] != ST_SUCCESS or IC[b, IC_K] >= ip[IP_K1]:
+            continue
+        dp = DP[b] if DP.shape[0] > 1 else DP[0]
+        cp = CP[b] if CP.shape[0] > 1 else CP[0]
+        m = slot[b]
+        if m >= 0:
+            RUN(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b],
+                save_k, Tk[m], Yk[m], Uk[m], Dk[m], Ek[m], Lk[m])
+        else:
+            RUN(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b],
+                no_k, np.empty(0), np.empty((0, 4, n)), np.empty((0, n)), np.empty((0, n)),
+                np.empty(0), np.empty(0))
+
+
+def _clone(fn, tag=None, **bind):
+    """A copy of ``fn`` whose global names ``bind`` are rebound; ``tag`` gives it its own qualname.
+
+    Numba's disk cache is indexed by the defining file and the qualname, so every
+    cached clone must carry a distinct qualname, or two bindings of one template
+    would load each other's machine code.
+    """
     g = dict(fn.__globals__)
     g.update(bind)
-    return types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    f = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    f.__qualname__ = fn.__qualname__ if tag is None else f"{fn.__qualname__}_{tag}"
+    f.__module__ = fn.__module__
+    f.__doc__ = fn.__doc__
+    return f
 
 
 # ---------------------------------------------------------------- built-ins
 # Imported here (not at the top) to keep the plant/controller modules free of
 # kernel imports; they only hold laws and plant functions.
 from .controllers import BUILTIN_LAWS, _ew_law, _sync_law, _zero_law  # noqa: E402
-from .plants import BUILTIN_F0, BUILTIN_G0, BUILTIN_DIST, _const_G0, _diag_f0, _linear_f0, _sinusoid  # noqa: E402
-
-
-# The code of each built-in is the *last* entry of its parameter array; the
-# built-in functions index their parameters from the front, so the full array is
-# passed on unchanged (no slicing in the loop).
+from .plants import (  # noqa: E402
+    BUILTIN_DIST,
+    BUILTIN_F0,
+    BUILTIN_G0,
+    _const_G0,
+    _diag_f0,
+    _linear_f0,
+    _sinusoid,
+)
 
 
 @njit_leaf(inline="always")
-def _builtin_f0(x1, x2, t, p, out):
-    if p[p.shape[0] - 1] == 0.0:
+def _builtin_f0(code, x1, x2, t, p, out):
+    if code == 0:
         _diag_f0(x1, x2, t, p, out)
     else:
         _linear_f0(x1, x2, t, p, out)
 
 
 @njit_leaf(inline="always")
-def _builtin_G0(x1, x2, t, p, out):
+def _builtin_G0(code, x1, x2, t, p, out):
     _const_G0(x1, x2, t, p, out)
 
 
 @njit_leaf(inline="always")
-def _builtin_dist(t, p, out):
+def _builtin_dist(code, t, p, out):
     _sinusoid(t, p, out)
 
 
 @njit_leaf(inline="always")
-def _builtin_law(x1, x2, zhat, f0v, cp, v):
-    code = cp[cp.shape[0] - 1]
-    if code == 0.0:
+def _builtin_law(code, x1, x2, zhat, f0v, cp, v):
+    if code == 0:
         _sync_law(x1, x2, zhat, f0v, cp, v)
-    elif code == 1.0:
+    elif code == 1:
         _ew_law(x1, x2, zhat, f0v, cp, v)
     else:
         _zero_law(x1, x2, zhat, f0v, cp, v)
 
 
+# adapters from the code-first calling convention of the loop to a user's function
+USER = None
+
+
+def _user_f0_source(code, x1, x2, t, p, out):
+    USER(x1, x2, t, p, out)
+
+
+def _user_dist_source(code, t, p, out):
+    USER(t, p, out)
+
+
+def _user_law_source(code, x1, x2, zhat, f0v, cp, v):
+    USER(x1, x2, zhat, f0v, cp, v)
+
+
+_SLOTS = (  # (name in the template, built-in table, built-in dispatcher, adapter source)
+    ("F0", BUILTIN_F0, _builtin_f0, _user_f0_source),
+    ("G0F", BUILTIN_G0, _builtin_G0, _user_f0_source),
+    ("DIST", BUILTIN_DIST, _builtin_dist, _user_dist_source),
+    ("LAW", BUILTIN_LAWS, _builtin_law, _user_law_source),
+)
+
 #: the built-in loop, compiled without NRT reference counting (it allocates nothing; see ftsc._jit)
-loop_builtin = njit_leaf(_clone(_loop_source, F0=_builtin_f0, G0F=_builtin_G0, DIST=_builtin_dist,
+loop_builtin = njit_leaf(_clone(_loop_source, "builtin", F0=_builtin_f0, G0F=_builtin_G0, DIST=_builtin_dist,
                                 LAW=_builtin_law))
-run_builtin = njit(_clone(_run_source, LOOP=loop_builtin))
-
-_KERNELS: dict = {}
-
-
-def is_builtin(plant, law) -> bool:
-    return (plant.f0 in BUILTIN_F0 and plant.G0 in BUILTIN_G0 and plant.disturbance in BUILTIN_DIST
-            and law in BUILTIN_LAWS)
+run_builtin = njit(_clone(_run_source, "builtin", LOOP=loop_builtin))
+batch_builtin = njit(parallel=True)(_clone(_batch_source, "builtin", RUN=run_builtin))
 
 
-def kernel_for(plant, law):
-    """``(run, f0p, g0p, dp, law_code)``: the loop for this plant and law and how to pack parameters.
+# ------------------------------------------------------- cache identities
 
-    Built-in plant and law: the cached :data:`run_builtin`, with each parameter
-    array suffixed by its code.  Otherwise a variant bound to the user's
-    functions (compiled if they all are, else interpreted), memoised per process.
+
+def _function_identity(fn) -> str | None:
+    """A string that changes whenever the function's behaviour may: module, qualname, source, closure.
+
+    The source of the defining module is included too, so an edit to a helper
+    the function calls (in the same file) gives a new identity.  None when no
+    stable identity exists (no source available, or closure values that cannot
+    be hashed): such a binding is compiled in every process.
     """
-    if is_builtin(plant, law):
-        return (run_builtin,
-                np.concatenate([plant.f0_params, [BUILTIN_F0[plant.f0]]]),
-                np.concatenate([plant.G0_params, [BUILTIN_G0[plant.G0]]]),
-                np.concatenate([plant.disturbance_params, [BUILTIN_DIST[plant.disturbance]]]),
-                BUILTIN_LAWS[law])
-    compiled = plant.compiled and isinstance(law, numba.core.registry.CPUDispatcher)
-    key = (plant.f0, plant.G0, plant.disturbance, law, compiled)
-    run = _KERNELS.get(key)
-    if run is None:
-        loop = _clone(_loop_source, F0=plant.f0, G0F=plant.G0, DIST=plant.disturbance, LAW=law)
-        if compiled:  # user functions may allocate: keep reference counting on
-            loop = numba.njit(error_model="numpy")(loop)
+    py = getattr(fn, "py_func", fn)
+    h = hashlib.sha256()
+    h.update(f"{getattr(py, '__module__', '?')}.{getattr(py, '__qualname__', '?')}".encode())
+    try:
+        h.update(inspect.getsource(py).encode())
+    except (OSError, TypeError):
+        return None
+    try:
+        path = inspect.getsourcefile(py)
+        if path and os.path.isfile(path):
+            with open(path, "rb") as f:
+                h.update(f.read())
+    except (OSError, TypeError):
+        pass
+    code = getattr(py, "__code__", None)
+    if code is not None:
+        h.update(code.co_code)
+        h.update(repr(code.co_consts).encode())
+    for cell in getattr(py, "__closure__", None) or ():
+        try:
+            val = cell.cell_contents
+        except ValueError:
+            return None
+        if isinstance(val, np.ndarray):
+            h.update(val.tobytes())
+            h.update(str(val.dtype).encode())
+        elif isinstance(val, (int, float, complex, str, bytes, bool, type(None), tuple)):
+            h.update(repr(val).encode())
+        else:
+            return None
+    h.update(repr(getattr(fn, "targetoptions", {})).encode())
+    return h.hexdigest()
+
+
+class _Variant:
+    """One binding of the loop template: the run (one trajectory) and batch dispatchers."""
+
+    def __init__(self, kind, run, batch, label, cache_note=None):
+        self.kind = kind            # "builtin", "compiled" or "python"
+        self.run = run
+        self.batch = batch
+        self.label = label
+        self.cache_note = cache_note  # why this binding is not cached, if it is not
+        self.announced = set()
+
+
+_VARIANTS: dict = {}
+_BUILTIN = _Variant("builtin", run_builtin, batch_builtin, "the built-in plants and laws")
+
+
+def _variant_for(fns, label) -> _Variant:
+    """The variant binding ``fns`` (f0, G0, disturbance, law), memoised per process."""
+    if all(fn in table for fn, (_, table, _, _) in zip(fns, _SLOTS)):
+        return _BUILTIN
+    key = tuple(fns)
+    var = _VARIANTS.get(key)
+    if var is not None:
+        return var
+    compiled = all(fn in table or is_compiled(fn) for fn, (_, table, _, _) in zip(fns, _SLOTS))
+    bind = {}
+    ids = []
+    for fn, (name, table, builtin, adapter) in zip(fns, _SLOTS):
+        if fn in table:
+            bind[name] = builtin
+            ids.append("builtin")
+        else:
+            src = _clone(adapter, USER=fn)
+            bind[name] = numba.njit(inline="always")(src) if compiled else src
+            ids.append(_function_identity(fn) if compiled else "python")
+    if not compiled:
+        loop = _clone(_loop_source, **bind)
         run = _clone(_run_source, LOOP=loop)
-        if compiled:
-            run = numba.njit(error_model="numpy")(run)
-        _KERNELS[key] = run
-    return run, plant.f0_params, plant.G0_params, plant.disturbance_params, None
+        var = _Variant("python", run, _clone(_batch_source, RUN=run, prange=range), label)
+    else:
+        cache = all(i is not None for i in ids)
+        note = None if cache else ("a bound function has no source file or a closure over values that "
+                                   "cannot be hashed, so it cannot be cached")
+        tag = hashlib.sha256("|".join(i or "" for i in ids).encode()).hexdigest()[:16] if cache else None
+        jit = dict(cache=cache, error_model="numpy")  # user functions may allocate: NRT stays on
+        loop = numba.njit(**jit)(_clone(_loop_source, tag, **bind))
+        run = numba.njit(**jit)(_clone(_run_source, tag, LOOP=loop))
+        batch = numba.njit(parallel=True, **jit)(_clone(_batch_source, tag, RUN=run))
+        var = _Variant("compiled", run, batch, label, note)
+    _VARIANTS[key] = var
+    return var
+
+
+def _label(plant, controller) -> str:
+    """What a variant serves, for the compile notice (a built-in slot serves every built-in)."""
+    user_plant = any(f not in t for f, t in ((plant.f0, BUILTIN_F0), (plant.G0, BUILTIN_G0),
+                                               (plant.disturbance, BUILTIN_DIST)))
+    plant_txt = f"plant {plant.name!r}" if user_plant else "the built-in plants"
+    law_txt = f"controller {controller.name!r}" if controller.law not in BUILTIN_LAWS else "the built-in controllers"
+    return f"{plant_txt} with {law_txt}"
+
+
+class _CompileNotice(_event.Listener):
+    """Prints one line when Numba starts compiling one of a variant's dispatchers (not on a cache load)."""
+
+    def __init__(self, variant, what, stream):
+        self.variant, self.what, self.stream = variant, what, stream
+
+    def on_start(self, event):
+        disp = event.data["dispatcher"]
+        key = (self.what, id(disp))
+        if disp is not getattr(self.variant, self.what) or key in self.variant.announced:
+            return
+        self.variant.announced.add(key)
+        if self.stream is None:
+            return
+        part = "batch simulator" if self.what == "batch" else "simulator loop"
+        if self.variant.cache_note:
+            tail = f"-- in every process: {self.variant.cache_note}"
+        else:
+            tail = f"-- once; later runs load it from {numba.config.CACHE_DIR or 'the Numba cache'}"
+        self.stream.write(f"ftsc: compiling the {part} for {self.variant.label} {tail}\n")
+        self.stream.flush()
+
+    def on_end(self, event):
+        pass
+
+
+# -------------------------------------------------------------- the object
+
+
+class Kernel:
+    """The compiled loop for one plant and one controller, with its packed parameters.
+
+    Parameters
+    ----------
+    plant : ftsc.AffinePlant
+    controller : ftsc.Controller
+        Any object with ``law``, ``cp`` and ``name`` (see :class:`ftsc.Controller`).
+    observer_gains : (4,) array or None
+        ``[k1, k2, k3, lam]`` of observer (13), or None for the ideal estimate
+        (the law receives the true disturbance).
+    method : {'euler', 'rk4'}
+    notify : stream or None
+        Where the one-line compile notice goes (default ``sys.stderr``).
+    """
+
+    segment_seconds = 0.25   # wall time per segment: Ctrl-C is answered within about this
+
+    def __init__(self, plant, controller, observer_gains, method="euler", notify=sys.stderr):
+        self.plant = plant
+        self.controller = controller
+        fns = (plant.f0, plant.G0, plant.disturbance, controller.law)
+        self.variant = _variant_for(fns, _label(plant, controller))
+        self.codes = [int(table.get(fn, -1)) for fn, (_, table, _, _) in zip(fns, _SLOTS)]
+        self.use_obs = observer_gains is not None
+        self.og = (np.ascontiguousarray(observer_gains, float) if self.use_obs
+                   else np.array([0.0, 0.0, 0.0, 2.0]))
+        self.method = METHODS[method]
+        self.notify = notify
+
+    @property
+    def kind(self) -> str:
+        """``"builtin"``, ``"compiled"`` or ``"python"``."""
+        return self.variant.kind
+
+    # ------------------------------------------------------------ packing
+    def _options(self, dt, nsteps, obs_tol):
+        ip = np.zeros(IP_LEN, np.int64)
+        ip[IP_USE_OBS] = self.use_obs
+        ip[IP_G0_CONST] = bool(self.plant.G0_constant)
+        ip[IP_METHOD] = self.method
+        ip[IP_NSTEPS] = nsteps
+        ip[IP_F0:IP_LAW + 1] = self.codes
+        fp = np.zeros(FP_LEN)
+        fp[FP_DT] = dt
+        fp[FP_OBS_TOL] = obs_tol
+        return ip, fp
+
+    def _state(self, Y0):
+        B, _, n = Y0.shape
+        st = types.SimpleNamespace(
+            Y=np.ascontiguousarray(Y0, float).copy(), G=np.zeros((B, n, n)), ginv=np.zeros((B, n)),
+            IC=np.zeros((B, IC_LEN), np.int64), FC=np.zeros((B, FC_LEN)), LAST=np.full((B, n + 1), -1, np.int64))
+        return st
+
+    # ------------------------------------------------------------ running
+    def _segments(self, call, what, st, ip, nsteps, batch_size):
+        """Run ``call()`` over segments of about :attr:`segment_seconds` until every trajectory is done.
+
+        Ctrl-C ends the run at a segment boundary: unfinished trajectories get
+        status ``interrupted`` and keep what they computed.
+        """
+        total = nsteps + 1
+        python = self.kind == "python"
+        seg = 64 if python else min(total, 4096 // batch_size + 64)
+        k_done = 0
+        notice = _CompileNotice(self.variant, what, self.notify)
+        try:
+            with _event.install_listener("numba:compile", notice):
+                while k_done < total:
+                    k1 = min(total, k_done + seg)
+                    ip[IP_K1] = k1
+                    snapshot = (st.Y.copy(), st.IC.copy(), st.FC.copy(), st.LAST.copy()) if python else None
+                    t0 = time.perf_counter()
+                    try:
+                        call()
+                    except KeyboardInterrupt:
+                        if snapshot is not None:  # an interpreted segment may stop mid-step: undo it
+                            st.Y[...], st.IC[...], st.FC[...], st.LAST[...] = snapshot
+                        raise
+                    el = time.perf_counter() - t0
+                    k_done = k1
+                    if not np.any(st.IC[:, IC_STATUS] == ST_SUCCESS):
+                        break
+                    if el > 0:
+                        seg = int(min(max(seg * min(8.0, max(0.5, self.segment_seconds / el)), 16), total))
+        except KeyboardInterrupt:
+            live = st.IC[:, IC_STATUS] == ST_SUCCESS
+            unfinished = live & (st.IC[:, IC_K] < total)
+            st.IC[unfinished, IC_STATUS] = ST_INTERRUPTED
+            st.IC[unfinished, IC_KFAIL] = st.IC[unfinished, IC_K]
+            return True
+        return False
+
+    def run(self, y0, *, dt, nsteps, save_k, tol, obs_tol, dp=None, cp=None):
+        """Simulate one trajectory from ``y0`` (4, n); returns a namespace of raw outputs."""
+        n = y0.shape[1]
+        dp = self.plant.disturbance_params if dp is None else dp
+        cp = self.controller.cp if cp is None else cp
+        st = self._state(y0[None])
+        ip, fp = self._options(dt, nsteps, obs_tol)
+        cap = save_k.shape[0] + 1
+        out = types.SimpleNamespace(T=np.empty(cap), Y=np.empty((cap, 4, n)), U=np.empty((cap, n)),
+                                    D=np.empty((cap, n)), E=np.empty(cap), L=np.empty(cap))
+        plant, run = self.plant, self.variant.run
+        tolv = np.ascontiguousarray(tol, float)
+
+        def _run():
+            run(plant.f0_params, plant.G0_params, dp, cp, self.og, ip, fp, tolv, st.Y[0], st.G[0], st.ginv[0],
+                st.IC[0], st.FC[0], st.LAST[0], save_k, out.T, out.Y, out.U, out.D, out.E, out.L)
+
+        interrupted = self._segments(_run, "run", st, ip, nsteps, 1)
+        return self._finish(st, out, interrupted)
+
+    def run_batch(self, Y0, *, dt, nsteps, tol, obs_tol, DP=None, CP=None, keep=(), save_k=None):
+        """Simulate B trajectories from ``Y0`` (B, 4, n) in parallel; returns a namespace of raw outputs."""
+        B, _, n = Y0.shape
+        DP = np.atleast_2d(self.plant.disturbance_params) if DP is None else DP
+        CP = np.atleast_2d(self.controller.cp) if CP is None else CP
+        DP, CP = np.ascontiguousarray(DP, float), np.ascontiguousarray(CP, float)
+        st = self._state(Y0)
+        ip, fp = self._options(dt, nsteps, obs_tol)
+        slot = np.full(B, -1, np.int64)
+        for m, k in enumerate(keep):
+            slot[k] = m
+        save_k = np.empty(0, np.int64) if save_k is None else save_k
+        nk, cap = len(keep), save_k.shape[0] + 1
+        out = types.SimpleNamespace(T=np.full((nk, cap), np.nan), Y=np.full((nk, cap, 4, n), np.nan),
+                                    U=np.full((nk, cap, n), np.nan), D=np.full((nk, cap, n), np.nan),
+                                    E=np.full((nk, cap), np.nan), L=np.full((nk, cap), np.nan))
+        plant, batch = self.plant, self.variant.batch
+        tolv = np.ascontiguousarray(tol, float)
+
+        def _batch():
+            batch(plant.f0_params, plant.G0_params, DP, CP, self.og, ip, fp, tolv, st.Y, st.G, st.ginv,
+                  st.IC, st.FC, st.LAST, slot, save_k, out.T, out.Y, out.U, out.D, out.E, out.L)
+
+        interrupted = self._segments(_batch, "batch", st, ip, nsteps, B)
+        return self._finish(st, out, interrupted)
+
+    @staticmethod
+    def _finish(st, out, interrupted):
+        return types.SimpleNamespace(
+            status=st.IC[:, IC_STATUS].copy(), kfail=st.IC[:, IC_KFAIL].copy(), where=st.IC[:, IC_WHERE].copy(),
+            saved=st.IC[:, IC_SAVED].copy(), energy=st.FC[:, FC_ENERGY].copy(), length=st.FC[:, FC_LENGTH].copy(),
+            last_above=st.LAST, Y=st.Y, out=out, interrupted=interrupted)
+
+    # ------------------------------------------------------------ messages
+    def failure_message(self, status, where, kfail, dt, y, dp=None, cp=None) -> str:
+        """One line: what stopped trajectory and when; a user function's exception is re-raised to read it."""
+        st = _STATUS_OF[int(status)]
+        t = kfail * dt
+        at = f"at t = {t:.6g} s (step {kfail})"
+        if st is Status.DIVERGED:
+            return f"stopped: non-finite state or input {at}"
+        if st is Status.SINGULAR_G0:
+            return f"stopped: G0 is singular {at}; (7) needs G0 invertible"
+        if st is Status.NONFINITE_G0:
+            return f"stopped: G0 has a non-finite entry {at}"
+        if st is Status.INTERRUPTED:
+            return f"interrupted (Ctrl-C) {at}; the samples computed so far are kept"
+        name = _WHERE.get(int(where), "a function")
+        detail = self._reraise(int(where), y, t, dp, cp)
+        kind = "plant function" if st is Status.PLANT_ERROR else "controller"
+        return f"stopped: the {kind} {name} raised {detail} {at}"
+
+    def _reraise(self, where, y, t, dp, cp) -> str:
+        """Call the failed function again at the failure state in Python to read its exception."""
+        p, c = self.plant, self.controller
+        n = p.n
+        x1, x2 = np.array(y[0]), np.array(y[1])
+        dp = p.disturbance_params if dp is None else dp
+        cp = c.cp if cp is None else cp
+        calls = {W_F0: (p.f0, (x1, x2, t, p.f0_params, np.empty(n))),
+                 W_G0: (p.G0, (x1, x2, t, p.G0_params, np.empty((n, n)))),
+                 W_DIST: (p.disturbance, (t, dp, np.empty(n)))}
+        if where in calls:
+            fn, args = calls[where]
+        else:
+            f0v = np.empty(n)
+            try:
+                p.f0(x1, x2, t, p.f0_params, f0v)
+            except Exception:  # noqa: BLE001 - only a best effort for the message
+                f0v[:] = 0.0
+            fn, args = c.law, (x1, x2, np.array(y[3]), f0v, cp, np.empty(n))
+        for f in (getattr(fn, "py_func", None), fn):
+            if f is None:
+                continue
+            try:
+                f(*args)
+            except Exception as e:  # noqa: BLE001 - the user's own exception, reported verbatim
+                return f"{type(e).__name__}: {e}"
+        return "an exception (at an RK4 stage state; it does not recur at the step's state)"
+
+
+def status_name(code) -> Status:
+    return _STATUS_OF[int(code)]

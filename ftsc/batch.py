@@ -1,10 +1,10 @@
 """Batch simulation: many trajectories of one closed loop, in parallel.
 
-Each trajectory runs the very loop of :func:`ftsc.simulate` (``_run_source`` in
-``ftsc._kernel``); trajectories are spread over the cores with Numba's
-``prange``.  By default only per-trajectory metrics are kept (settling time per
-component, spread, energy, path length, observer settling time, status);
-decimated states can be kept for a subset.
+Each trajectory runs the very loop of :func:`ftsc.simulate` (the one
+:class:`ftsc._kernel.Kernel`); trajectories are spread over the cores with
+Numba's ``prange``.  By default only per-trajectory metrics are kept (settling
+time per component, spread, energy, path length, observer settling time,
+status); decimated states can be kept for a subset.
 
 References
 ----------
@@ -13,59 +13,19 @@ Theorem 3 of [1]: T_c (37) bounds the settling time for every initial state.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from . import _kernel as K
-from ._jit import njit, prange
-from .observer import observer_gains_array
+from . import _checks as C
+from ._checks import FTSCWarning, InputValueError
+from ._kernel import METHODS, Kernel, Status, status_name
+from .controllers import Controller
 from .plants import AffinePlant
-from .simulate import METHODS, SimulationResult, _check_horizon, _check_positive_number, _resolve, _STATUS
+from .simulate import SimulationResult, check_observer_for_plant, n_saved, resolve_loop, save_indices
 
 __all__ = ["simulate_batch", "BatchResult"]
-
-
-RUN = None  # bound per variant by ftsc._kernel._clone
-
-
-def _batch_source(f0p, g0p, DP, CP, og, use_obs, g0_const, Y0, dt, nsteps, method, tol, obs_tol,
-                  slot, save_k, Tk, Yk, Uk, Dk, Ek, Lk, status, kfail, last_above, scalars):
-    """Run trajectory b = 0..B-1 (in parallel); ``slot[b] >= 0`` keeps its decimated states."""
-    B = Y0.shape[0]
-    n = Y0.shape[2]
-    no_k = np.empty(0, np.int64)
-    for b in prange(B):
-        dp = DP[b] if DP.shape[0] > 1 else DP[0]
-        cp = CP[b] if CP.shape[0] > 1 else CP[0]
-        m = slot[b]
-        if m >= 0:
-            st, kf, _ = RUN(f0p, g0p, dp, cp, og, use_obs, g0_const, Y0[b], dt, nsteps, method, save_k,
-                            Tk[m], Yk[m], Uk[m], Dk[m], Ek[m], Lk[m], tol, obs_tol, last_above[b], scalars[b])
-        else:
-            st, kf, _ = RUN(f0p, g0p, dp, cp, og, use_obs, g0_const, Y0[b], dt, nsteps, method, no_k,
-                            np.empty(0), np.empty((0, 4, n)), np.empty((0, n)), np.empty((0, n)),
-                            np.empty(0), np.empty(0), tol, obs_tol, last_above[b], scalars[b])
-        status[b] = st
-        kfail[b] = kf
-
-
-batch_builtin = njit(parallel=True)(K._clone(_batch_source, RUN=K.run_builtin))
-_BATCH: dict = {}
-
-
-def _batch_kernel(run):
-    if run is K.run_builtin:
-        return batch_builtin
-    fn = _BATCH.get(run)
-    if fn is None:
-        if isinstance(run, numba.core.registry.CPUDispatcher):
-            fn = numba.njit(parallel=True, error_model="numpy")(K._clone(_batch_source, RUN=run))
-        else:  # interpreted plant: the same source, sequentially
-            fn = K._clone(_batch_source, RUN=run, prange=range)
-        _BATCH[run] = fn
-    return fn
 
 
 @dataclass
@@ -74,11 +34,13 @@ class BatchResult:
 
     Attributes
     ----------
-    settling_times : (B, n) first time after which |x1_i| <= tol until T (NaN: not settled by T)
+    settling_times : (B, n) first time after which |x1_i| <= tol until T (NaN: not settled by T,
+        or the trajectory stopped early)
     observer_settling_time : (B,) first time after which ||z1 - Delta|| <= observer_tol
-    energy, path_length : (B,)
-    status : (B,) array of "success" / "diverged" / "singular_G0"
+    energy, path_length : (B,) (up to the stop, for a trajectory that stopped early)
+    status : (B,) array of :class:`ftsc.Status` strings ("success", "diverged", ...)
     t_fail : (B,) time of failure (NaN on success)
+    messages : dict index -> message, for every trajectory that did not succeed
     kept : dict index -> SimulationResult for the trajectories asked for with ``keep``
     """
 
@@ -93,6 +55,7 @@ class BatchResult:
     dt: float
     T: float
     kept: dict
+    messages: dict
 
     @property
     def settling_time(self) -> np.ndarray:
@@ -106,7 +69,13 @@ class BatchResult:
 
     @property
     def diverged(self) -> np.ndarray:
-        return self.status != "success"
+        """(B,) True for every trajectory that did not run to T successfully."""
+        return self.status != Status.SUCCESS
+
+    def __repr__(self) -> str:
+        ok = int(np.sum(~self.diverged))
+        return (f"BatchResult({len(self.status)} trajectories, {ok} succeeded, T={self.T:g}, dt={self.dt:g}, "
+                f"tol={self.tol:g}, kept={sorted(self.kept)})")
 
 
 def _times(last, nsteps, dt):
@@ -116,7 +85,7 @@ def _times(last, nsteps, dt):
     return t
 
 
-def simulate_batch(plant: AffinePlant | None = None, controller=None, observer=None, x1_0=None, x2_0=None, *,
+def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *,
                    T: float, dt: float, z0_0=None, z1_0=None, method: str = "euler", tol: float = 1e-4,
                    observer_tol: float = 1e-2, disturbance_params=None, controller_params=None,
                    keep=(), save_every: int = 100) -> BatchResult:
@@ -125,7 +94,7 @@ def simulate_batch(plant: AffinePlant | None = None, controller=None, observer=N
     Parameters
     ----------
     plant, controller, observer, T, dt, method
-        As for :func:`ftsc.simulate`.
+        As for :func:`ftsc.simulate` (any plant, any controller).
     x1_0, x2_0 : array_like, shape (B, n)
         Initial states; ``z0_0``/``z1_0`` (B, n) default to x2_0 and 0.
     tol, observer_tol : float
@@ -137,95 +106,85 @@ def simulate_batch(plant: AffinePlant | None = None, controller=None, observer=N
         Per-trajectory controller constants (``controller.cp`` layout).
     keep : sequence of int
         Trajectories whose states are kept, every ``save_every`` steps.
+    save_every : int
+        Decimation of the kept states.
 
     Returns
     -------
     BatchResult
+        A trajectory that fails (diverges, singular G0, a user function raises,
+        Ctrl-C) stops with its own status and message; the others go on.
+
+    Raises
+    ------
+    InputValueError, InputTypeError
+        Bad input, or a plant function or law that fails its check at the first
+        initial state.
     """
-    plant, controller, observer = _resolve(plant, controller, observer)
+    plant, controller, gains = resolve_loop(plant, controller, observer)
     n = plant.n
-    X1 = _mat("x1_0", x1_0, n)
+    X1 = C.matrix("x1_0", x1_0, n)
     B = X1.shape[0]
-    X2 = _mat("x2_0", x2_0, n, B)
-    Z0 = X2.copy() if z0_0 is None else _mat("z0_0", z0_0, n, B)
-    Z1 = np.zeros((B, n)) if z1_0 is None else _mat("z1_0", z1_0, n, B)
-    T, dt, N = _check_horizon(T, dt, method)
-    tol = _check_positive_number("tol", tol)
-    observer_tol = _check_positive_number("observer_tol", observer_tol)
-    run, f0p, g0p, dp, code = K.kernel_for(plant, controller.law)
-    DP = np.atleast_2d(np.asarray(dp, float)) if disturbance_params is None else _rows(
-        "disturbance_params", disturbance_params, B, plant.disturbance_params.shape[0])
-    if disturbance_params is not None and code is not None:
-        DP = np.concatenate([DP, np.full((B, 1), dp[-1])], axis=1)
-    cp0 = controller.cp
-    CP = np.atleast_2d(cp0) if controller_params is None else _rows("controller_params", controller_params, B, cp0.shape[0])
-    if code is not None:
-        CP = np.concatenate([CP, np.full((CP.shape[0], 1), code)], axis=1)
-    CP = np.ascontiguousarray(CP)
-    DP = np.ascontiguousarray(DP)
-    use_obs = observer is not False
-    og = observer_gains_array(observer) if use_obs else np.array([0.0, 0.0, 0.0, 2.0])
+    X2 = C.matrix("x2_0", x2_0, n, B)
+    Z0 = X2.copy() if z0_0 is None else C.matrix("z0_0", z0_0, n, B)
+    Z1 = np.zeros((B, n)) if z1_0 is None else C.matrix("z1_0", z1_0, n, B)
+    T, dt, N = C.horizon(T, dt)
+    C.choice("method", method, tuple(METHODS))
+    tol = C.positive_number("tol", tol)
+    observer_tol = C.positive_number("observer_tol", observer_tol)
+    save_every = C.save_every(save_every)
+    DP = None if disturbance_params is None else C.rows("disturbance_params", disturbance_params, B,
+                                                         plant.disturbance_params.shape[0])
+    CP = None if controller_params is None else C.rows("controller_params", controller_params, B,
+                                                       controller.cp.shape[0])
+    if isinstance(keep, (str, bytes)) or not hasattr(keep, "__iter__"):
+        raise C.InputTypeError(f"keep must be a sequence of trajectory indices, got {keep!r}")
+    keep = [C.integer("keep index", k, lo=0, hi=B - 1) for k in keep]
+    if len(set(keep)) != len(keep):
+        raise InputValueError(f"keep has repeated indices: {keep}")
+    ns = n_saved(N, save_every) if keep else 0
+    C.check_memory(8.0 * len(keep) * (ns + 1) * (6 * n + 4) + 8.0 * B * (n * n + 12 * n + 16),
+                   f"{B:,} trajectories keeping {len(keep)} of them", "keep fewer trajectories or raise save_every")
+    save_k = save_indices(N, save_every) if keep else np.empty(0, np.int64)
+    dp0 = plant.disturbance_params if DP is None else DP[0]
+    cp0 = controller.cp if CP is None else CP[0]
+    plant.check(X1[0], X2[0], 0.0, disturbance_params=dp0)
+    f0v = plant.eval_f0(X1[0], X2[0], 0.0)
+    zhat = Z1[0]
+    if gains is None:  # the ideal estimate: the law sees the true disturbance
+        zhat = np.empty(n)
+        plant.disturbance(0.0, dp0, zhat)
+    controller.check(X1[0], X2[0], zhat, f0v, cp=cp0)
+    msg = check_observer_for_plant(observer, plant)
+    if msg:
+        warnings.warn(msg, FTSCWarning, stacklevel=2)
+    kernel = Kernel(plant, controller, gains, method)
     Y0 = np.ascontiguousarray(np.stack([X1, X2, Z0, Z1], axis=1))
-    keep = [int(k) for k in keep]
-    for k in keep:
-        if not 0 <= k < B:
-            raise ValueError(f"keep index {k} out of range for B = {B}")
-    slot = np.full(B, -1, np.int64)
-    for m, k in enumerate(keep):
-        slot[k] = m
-    save_k = np.arange(0, N + 1, save_every, dtype=np.int64)
-    if save_k[-1] != N:
-        save_k = np.append(save_k, N)
-    nk, ns = len(keep), len(save_k)
-    Tk, Yk = np.full((nk, ns), np.nan), np.full((nk, ns, 4, n), np.nan)
-    Uk, Dk = np.full((nk, ns, n), np.nan), np.full((nk, ns, n), np.nan)
-    Ek, Lk = np.full((nk, ns), np.nan), np.full((nk, ns), np.nan)
-    status = np.empty(B, np.int64)
-    kfail = np.empty(B, np.int64)
-    last = np.empty((B, n + 1), np.int64)
-    scal = np.empty((B, 2))
-    _batch_kernel(run)(f0p, g0p, DP, CP, og, use_obs, bool(plant.G0_constant), Y0, dt, N, METHODS[method], np.full(n, tol), observer_tol,
-                       slot, save_k, Tk, Yk, Uk, Dk, Ek, Lk, status, kfail, last, scal)
-    st = _times(last[:, :n], N, dt)
-    ot = _times(last[:, n], N, dt)
-    ok = status == K.STATUS_SUCCESS
+    raw = kernel.run_batch(Y0, dt=dt, nsteps=N, tol=np.full(n, tol), obs_tol=observer_tol, DP=DP, CP=CP,
+                           keep=keep, save_k=save_k)
+    st = _times(raw.last_above[:, :n], N, dt)
+    ot = _times(raw.last_above[:, n], N, dt)
+    ok = raw.status == 0
     st[~ok] = np.nan
     ot[~ok] = np.nan
+    statuses = np.array([str(status_name(s)) for s in raw.status])
+    messages = {}
+    for b in np.flatnonzero(~ok):
+        b = int(b)
+        messages[b] = kernel.failure_message(raw.status[b], raw.where[b], raw.kfail[b], dt, raw.Y[b],
+                                             dp=None if DP is None else DP[b], cp=None if CP is None else CP[b])
     kept = {}
+    o = raw.out
     for m, k in enumerate(keep):
-        nsaved = int(np.sum(np.isfinite(Tk[m])))
-        Y = Yk[m, :nsaved]
+        nsaved = int(raw.saved[k])
+        Y = o.Y[m, :nsaved]
         kept[k] = SimulationResult(
-            t=Tk[m, :nsaved].copy(), x1=Y[:, 0].copy(), x2=Y[:, 1].copy(), z0=Y[:, 2].copy(), z1=Y[:, 3].copy(),
-            u=Uk[m, :nsaved].copy(), delta=Dk[m, :nsaved].copy(), energy=Ek[m, :nsaved].copy(),
-            path_length=Lk[m, :nsaved].copy(), status=_STATUS[int(status[k])], message="batch trajectory",
-            t_fail=float("nan") if ok[k] else float(kfail[k]) * dt, dt=dt, method=method,
-            save_every=int(save_every), controller=controller.name, meta={"batch_index": k})
-    return BatchResult(settling_times=st, observer_settling_time=ot, energy=scal[:, 0].copy(),
-                       path_length=scal[:, 1].copy(), status=np.array([_STATUS[int(s)] for s in status]),
-                       t_fail=np.where(ok, np.nan, kfail * dt), tol=tol, observer_tol=observer_tol, dt=dt, T=T,
-                       kept=kept)
-
-
-def _mat(name, a, n, B=None):
-    if a is None:
-        raise TypeError(f"simulate_batch() needs {name}")
-    try:
-        arr = np.asarray(a, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be an array of numbers") from None
-    if arr.ndim != 2 or arr.shape[1] != n or (B is not None and arr.shape[0] != B) or arr.shape[0] == 0:
-        want = f"({'B' if B is None else B}, {n})"
-        raise ValueError(f"{name} must have shape {want} with B >= 1, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite")
-    return np.ascontiguousarray(arr)
-
-
-def _rows(name, a, B, L):
-    arr = np.asarray(a, dtype=float)
-    if arr.ndim != 2 or arr.shape != (B, L):
-        raise ValueError(f"{name} must have shape ({B}, {L}), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite")
-    return arr
+            t=o.T[m, :nsaved].copy(), x1=Y[:, 0].copy(), x2=Y[:, 1].copy(), z0=Y[:, 2].copy(), z1=Y[:, 3].copy(),
+            u=o.U[m, :nsaved].copy(), delta=o.D[m, :nsaved].copy(), energy=o.E[m, :nsaved].copy(),
+            path_length=o.L[m, :nsaved].copy(), status=status_name(raw.status[k]),
+            message=messages.get(k, "batch trajectory"),
+            t_fail=float("nan") if ok[k] else float(raw.kfail[k]) * dt, dt=dt, method=method,
+            save_every=int(save_every), controller=controller.name, meta={"batch_index": k, "plant": plant.name})
+    return BatchResult(settling_times=st, observer_settling_time=ot, energy=raw.energy, path_length=raw.length,
+                       status=statuses, t_fail=np.where(ok, np.nan, raw.kfail * dt), tol=tol,
+                       observer_tol=observer_tol, dt=dt, T=T, kept=kept, messages=messages)

@@ -7,7 +7,7 @@
 * :func:`observer_bound` -- T_ob of Theorem 2, (14)-(16);
 * :func:`controller_bound` -- T_c of Theorem 3, (37)/(49);
 * :func:`classical_controller_bound` -- the classical T_c-bar of (50), with the
-  observer term corrected (DESIGN.md errata 5).
+  observer term corrected (erratum 5 in docs/errata.md).
 
 All functions broadcast over NumPy arrays of parameters.
 
@@ -21,18 +21,14 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.special import betaln
 
-from .params import (
-    _bad,
-    check_observer_conditions,
-    check_open_interval,
-    check_positive,
-    check_nonnegative,
-)
+from . import _checks as C
+from ._checks import InputValueError, first_bad
 
 __all__ = [
     "gamma",
@@ -43,7 +39,33 @@ __all__ = [
     "ObserverBound",
     "ControllerBound",
     "ClassicalControllerBound",
+    "observer_constants",
+    "check_observer_conditions",
 ]
+
+
+def observer_constants(k1, k3, delta):
+    """M, m and h of (15); e is Euler's number (errata 7)."""
+    k1 = np.asarray(k1, float)
+    M = np.asarray(k3, float) + delta
+    m = np.asarray(k3, float) - delta
+    h = 1.0 / k1 + np.cbrt(2.0 * math.e / (m * k1))
+    return M, m, h
+
+
+def check_observer_conditions(k1, k3, delta):
+    """Conditions (16): k3 > delta and k1 > M h.  Returns (M, m, h)."""
+    bad = first_bad(np.asarray(k3) > np.asarray(delta), k3, delta)
+    if bad is not None:
+        raise InputValueError(f"k3 = {bad[0]:.6g} must exceed delta = {bad[1]:.6g} (condition (16))")
+    M, m, h = observer_constants(k1, k3, delta)
+    bad = first_bad(np.asarray(k1) > M * h, k1, M * h)
+    if bad is not None:
+        raise InputValueError(
+            f"k1 = {bad[0]:.6g} must exceed M*h = {bad[1]:.6g} (condition (16); "
+            "M = k3 + delta, m = k3 - delta, h = 1/k1 + (2e/(m k1))^(1/3))"
+        )
+    return M, m, h
 
 
 def _out(x):
@@ -52,17 +74,17 @@ def _out(x):
 
 
 def _check_lyapunov_args(alpha, beta, p, g, chi, where):
-    alpha = check_positive("alpha", alpha, where)
-    beta = check_positive("beta", beta, where)
-    p = check_positive("p", p, where)
-    g = check_positive("g", g, where)
-    chi = check_positive("chi", chi, where)
-    bad = _bad(p * chi < 1.0, p, chi)
+    alpha = C.positive("alpha", alpha, where)
+    beta = C.positive("beta", beta, where)
+    p = C.positive("p", p, where)
+    g = C.positive("g", g, where)
+    chi = C.positive("chi", chi, where)
+    bad = first_bad(p * chi < 1.0, p, chi)
     if bad is not None:
-        raise ValueError(f"p*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0]*bad[1]:.6g} must be < 1 ({where})")
-    bad = _bad(g * chi > 1.0, g, chi)
+        raise InputValueError(f"p*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0]*bad[1]:.6g} must be < 1 ({where})")
+    bad = first_bad(g * chi > 1.0, g, chi)
     if bad is not None:
-        raise ValueError(f"g*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0]*bad[1]:.6g} must be > 1 ({where})")
+        raise InputValueError(f"g*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0]*bad[1]:.6g} must be > 1 ({where})")
     return alpha, beta, p, g, chi
 
 
@@ -94,7 +116,7 @@ def gamma(alpha, beta, p, g, chi=1.0):
     References
     ----------
     Lemma 1 and Theorem 1, (9) and (12) of [1] (with the denominator of (12) read
-    as ``alpha^(chi - w_p) beta^w_p (g - p)``, DESIGN.md errata 3).
+    as ``alpha^(chi - w_p) beta^w_p (g - p)``, erratum 3 in docs/errata.md).
     """
     alpha, beta, p, g, chi = _check_lyapunov_args(alpha, beta, p, g, chi, "Lemma 1")
     gp = g - p
@@ -182,12 +204,12 @@ def _jsonable(v):
 
 
 def _observer_args(k1, k2, k3, lam, sigma, delta):
-    k1 = check_positive("k1", k1, "observer gains of (13)")
-    k2 = check_positive("k2", k2, "observer gains of (13)")
-    k3 = check_positive("k3", k3, "observer gains of (13)")
-    lam = check_open_interval("lam", lam, 1.0, np.inf, "observer (13)")
-    sigma = check_nonnegative("sigma", sigma, "Assumption 1")
-    delta = check_nonnegative("delta", delta, "Assumption 1")
+    k1 = C.positive("k1", k1, "observer gains of (13)")
+    k2 = C.positive("k2", k2, "observer gains of (13)")
+    k3 = C.positive("k3", k3, "observer gains of (13)")
+    lam = C.open_interval("lam", lam, 1.0, np.inf, "observer (13)")
+    sigma = C.nonnegative("sigma", sigma, "Assumption 1")
+    delta = C.nonnegative("delta", delta, "Assumption 1")
     M, m, h = check_observer_conditions(k1, k3, delta)
     return k1, k2, k3, lam, sigma, delta, M, m, h
 
@@ -203,7 +225,7 @@ def observer_bound(*, k1, k2, k3, lam, sigma, delta) -> ObserverBound:
 
     References
     ----------
-    (14)-(16) of [1]; g = (1 + lam)/2 as in (15) (DESIGN.md errata 2).
+    (14)-(16) of [1]; g = (1 + lam)/2 as in (15) (erratum 2 in docs/errata.md).
     """
     k1, k2, k3, lam, sigma, delta, M, m, h = _observer_args(k1, k2, k3, lam, sigma, delta)
     g_ob = np.asarray(gamma(2 * k1, 2 * k2, 0.75, (1 + lam) / 2, 1.0))
@@ -216,13 +238,13 @@ def observer_bound(*, k1, k2, k3, lam, sigma, delta) -> ObserverBound:
 
 
 def _stage_gammas(fun, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2):
-    check_open_interval("p1", p1, 0.5, 1.0, "range after (36)", lo_txt="1/2")
-    check_open_interval("g1", g1, 1.0, 4.0, "range after (36)")
-    check_open_interval("p2", p2, 0.0, 1.0, "after (28)")
-    check_open_interval("g2", g2, 1.0, np.inf, "after (28)")
+    C.open_interval("p1", p1, 0.5, 1.0, "range after (36)", lo_txt="1/2")
+    C.open_interval("g1", g1, 1.0, 4.0, "range after (36)")
+    C.open_interval("p2", p2, 0.0, 1.0, "after (28)")
+    C.open_interval("g2", g2, 1.0, np.inf, "after (28)")
     for name, v, w in (("alpha1", alpha1, "(24)"), ("beta1", beta1, "(24)"),
                        ("alpha2", alpha2, "(28)"), ("beta2", beta2, "(28)")):
-        check_positive(name, v, w)
+        C.positive(name, v, w)
     p1, g1, p2, g2 = (np.asarray(v, float) for v in (p1, g1, p2, g2))
     c1 = fun(2 * np.asarray(alpha1, float), 2 * np.asarray(beta1, float), (1 + p1) / 2, (1 + g1) / 2, 1.0)
     c2 = fun(2 * np.asarray(alpha2, float), 2 * np.asarray(beta2, float), (1 + p2) / 2, (1 + g2) / 2, 1.0)
@@ -255,7 +277,7 @@ def classical_controller_bound(*, k1, k2, k3, lam, sigma, delta,
 
     The observer stage ``V' <= -2k1 V^(3/4) - 2k2 V^((1+lam)/2)`` gives
     ``2/k1 + 1/(k2 (lam - 1))``; the paper prints ``1/(k1(1-3/4)) + 2/(k2(lam-1))``,
-    twice as large (DESIGN.md errata 5).  ``printed_observer_term=True`` uses the
+    twice as large (erratum 5 in docs/errata.md).  ``printed_observer_term=True`` uses the
     printed form, for comparison only.  The remaining terms are as printed:
     ``(sigma + M gamma_ob)/((1 - M h/k1) m) + sigma/m + 1/(alpha1(1-p1)) +
     1/(beta1(g1-1)) + 1/(alpha2(1-p2)) + 1/(beta2(g2-1))``.

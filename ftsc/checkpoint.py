@@ -3,15 +3,22 @@
 Layout of a run folder::
 
     manifest.json          the run's parameters (a different run is refused)
-    chunks/chunk_00000.npz one file per finished chunk, with a SHA-256 of its arrays
+    .lock                  held (fcntl) by the run that is writing the folder
+    chunks/chunk_00000.npz one file per finished chunk
 
-A chunk file is written to a temporary name, flushed to disk and renamed, so a
-killed run leaves either a complete chunk or none; a truncated or corrupt file
-fails its checksum and is recomputed.
+A chunk file is written to a unique temporary name, flushed to disk and renamed,
+so a killed run leaves either a complete chunk or none.  Each chunk carries the
+SHA-256 of the manifest, its index, first trajectory and size, and a SHA-256 of
+all of that and its arrays; on load every one of these is verified, so a chunk
+copied from another run (another seed, radius, chunk size), a duplicated or a
+swapped chunk, a truncated or bit-flipped file is recomputed (and said so),
+never used.
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import hashlib
 import json
 import os
@@ -20,15 +27,27 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ChunkStore", "ManifestMismatch"]
+from ._checks import InputValueError
+
+__all__ = ["ChunkStore", "ManifestMismatch", "FolderBusy", "manifest_digest"]
+
+_LOCK = ".lock"
 
 
-class ManifestMismatch(ValueError):
+class ManifestMismatch(InputValueError):
     """The folder holds a different run."""
 
 
-def _digest(arrays: dict) -> str:
-    h = hashlib.sha256()
+class FolderBusy(InputValueError):
+    """Another live run holds the folder's lock."""
+
+
+def manifest_digest(manifest: dict) -> str:
+    return hashlib.sha256(json.dumps(manifest, sort_keys=True).encode()).hexdigest()
+
+
+def _digest(meta: dict, arrays: dict) -> str:
+    h = hashlib.sha256(json.dumps(meta, sort_keys=True).encode())
     for k in sorted(arrays):
         a = np.ascontiguousarray(arrays[k])
         h.update(k.encode())
@@ -54,55 +73,168 @@ def _write_atomic(path: Path, write) -> None:
         raise
 
 
-class ChunkStore:
-    """Finished chunks of one run in ``folder`` (created if needed)."""
+def _lock(folder: Path, wait: bool):
+    """Take the folder's lock (fcntl); refuse with the holder's PID, or wait for it."""
+    path = folder / _LOCK
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    flags = fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB)
+    try:
+        fcntl.flock(fd, flags)
+    except OSError as e:
+        holder = ""
+        try:
+            holder = os.pread(fd, 64, 0).decode(errors="replace").strip()
+        except OSError:
+            pass
+        os.close(fd)
+        if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            raise FolderBusy(f"{folder} is in use by another run (PID {holder or 'unknown'}); wait for it to "
+                             "finish, pass --wait to queue behind it, or choose another --out") from None
+        raise
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+    return fd
 
-    def __init__(self, folder, manifest: dict):
+
+class ChunkStore:
+    """Finished chunks of one run in ``folder`` (created if needed), locked for this process.
+
+    Parameters
+    ----------
+    folder : path
+    manifest : dict
+        The run's parameters (JSON-able).
+    sizes : list of int
+        Size of each chunk (chunk c covers trajectories ``sum(sizes[:c]) ...``).
+    note : callable, optional
+        Receives one line for each chunk that is found bad and recomputed.
+    wait : bool
+        Wait for another run's lock instead of refusing.
+    """
+
+    def __init__(self, folder, manifest: dict, sizes=(), note=None, wait=False):
         self.folder = Path(folder)
         self.chunks = self.folder / "chunks"
         try:
             self.chunks.mkdir(parents=True, exist_ok=True)
         except OSError as e:
-            raise ValueError(f"cannot create checkpoint folder {self.folder}: {e.strerror}") from None
+            raise InputValueError(f"cannot create checkpoint folder {self.folder}: {e.strerror}") from None
+        if not os.access(self.chunks, os.W_OK | os.X_OK):
+            raise InputValueError(f"checkpoint folder {self.chunks} is not writable")
+        try:
+            self._lock_fd = _lock(self.folder, wait)
+        except OSError as e:
+            raise InputValueError(f"cannot lock checkpoint folder {self.folder}: {e.strerror}") from None
+        try:
+            self._open(manifest, list(sizes), note)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, manifest, sizes, note):
         self.manifest = json.loads(json.dumps(manifest))  # normalised (tuples -> lists)
+        self.digest = manifest_digest(self.manifest)
+        self.sizes = sizes
+        self.starts = list(np.cumsum([0] + sizes[:-1])) if sizes else []
+        self.note = note or (lambda text: None)
         path = self.folder / "manifest.json"
+        if path.is_dir():
+            raise ManifestMismatch(f"{path} is a folder; remove it or choose another --out")
         if path.exists():
             try:
                 old = json.loads(path.read_text())
+                if not isinstance(old, dict):
+                    raise ValueError
             except (OSError, ValueError):
-                raise ManifestMismatch(f"{path} is unreadable; remove it or choose another --out") from None
+                raise ManifestMismatch(f"{path} is unreadable; remove the folder {self.folder} (its chunks "
+                                       "cannot be matched to a run without it) or choose another --out") from None
             if old != self.manifest:
                 keys = sorted(k for k in set(old) | set(self.manifest) if old.get(k) != self.manifest.get(k))
-                diff = "; ".join(f"{k}: folder has {old.get(k)!r}, this run has {self.manifest.get(k)!r}" for k in keys)
+                diff = "; ".join(f"{k}: folder has {old.get(k)!r}, this run has {self.manifest.get(k)!r}"
+                                 for k in keys)
                 raise ManifestMismatch(f"{self.folder} holds a different run ({diff}); "
                                        "use another --out or remove the folder")
         else:
             _write_atomic(path, lambda f: f.write((json.dumps(self.manifest, indent=2) + "\n").encode()))
         self.recomputed: list[int] = []
-        # a killed run may leave the temporary file of the chunk it was writing
-        for tmp in self.chunks.glob(".chunk_*.tmp"):
-            tmp.unlink(missing_ok=True)
+        # temporary files are a killed run's: we hold the lock, so no live run is writing here
+        for tmp in list(self.chunks.glob(".chunk_*.tmp")) + list(self.folder.glob(".*.tmp")):
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+
+    def close(self) -> None:
+        fd = getattr(self, "_lock_fd", None)
+        if fd is not None:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_UN)
+            finally:
+                os.close(fd)
+            self._lock_fd = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
     def path(self, c: int) -> Path:
         return self.chunks / f"chunk_{c:05d}.npz"
 
+    def _meta(self, c: int) -> dict:
+        return {"manifest": self.digest, "index": int(c), "start": int(self.starts[c]), "size": int(self.sizes[c])}
+
     def load(self, c: int):
-        """The arrays of chunk c, or None if it is missing or corrupt (a corrupt file is removed)."""
+        """The arrays of chunk c, or None if it is missing or fails a check (then it is removed and said so)."""
         p = self.path(c)
-        if not p.exists():
+        if not os.path.lexists(p):
             return None
+        reason = self._verify(c, p)
+        if isinstance(reason, dict):
+            return reason
+        self.note(f"chunk {c} ({p.name}) is not a good chunk of this run ({reason}); recomputing it")
+        try:
+            if p.is_dir() and not p.is_symlink():
+                import shutil
+                shutil.rmtree(p)
+            else:
+                p.unlink()
+        except OSError:
+            pass
+        self.recomputed.append(c)
+        return None
+
+    def _verify(self, c: int, p: Path):
+        if p.is_dir():
+            return "it is a folder"
         try:
             with np.load(p, allow_pickle=False) as z:
-                data = {k: z[k] for k in z.files if k != "sha256"}
+                files = set(z.files)
+                need = {"sha256", "meta"}
+                if not need <= files:
+                    return f"missing {', '.join(sorted(need - files))}"
+                meta = json.loads(str(z["meta"]))
+                data = {k: z[k] for k in files - need}
                 digest = str(z["sha256"])
-            if digest != _digest(data):
-                raise ValueError("checksum mismatch")
-        except Exception:  # any failure to read it back means the file is not a good chunk
-            p.unlink(missing_ok=True)
-            self.recomputed.append(c)
-            return None
+        except Exception as e:  # noqa: BLE001 - any failure to read it back means the file is not a good chunk
+            return f"unreadable: {type(e).__name__}"
+        if not isinstance(meta, dict):
+            return "no chunk header"
+        if digest != _digest(meta, data):
+            return "checksum mismatch"
+        want = self._meta(c)
+        for k in ("manifest", "index", "start", "size"):
+            if meta.get(k) != want[k]:
+                what = "another run's manifest" if k == "manifest" else f"{k} {meta.get(k)!r}, expected {want[k]!r}"
+                return f"it holds {what}"
+        rows = {k: (v.shape[0] if v.ndim else -1) for k, v in data.items()}
+        if any(r != want["size"] for r in rows.values()):
+            return f"row counts {sorted(set(rows.values()))} differ from its size {want['size']}"
         return data
 
     def save(self, c: int, data: dict) -> None:
         arrays = {k: np.asarray(v) for k, v in data.items()}
-        _write_atomic(self.path(c), lambda f: np.savez(f, sha256=np.array(_digest(arrays)), **arrays))
+        meta = self._meta(c)
+        _write_atomic(self.path(c), lambda f: np.savez(f, sha256=np.array(_digest(meta, arrays)),
+                                                       meta=np.array(json.dumps(meta, sort_keys=True)), **arrays))

@@ -15,13 +15,22 @@ import argparse
 import json
 import sys
 
+from ._checks import InputError
 from .params import FLAT_NAMES, parse_number, table2
 
 __all__ = ["main"]
 
 
-class UsageError(Exception):
+#: exit status of ``ftsc montecarlo`` when a trajectory violates the bound or stops early
+EXIT_BOUND_FAILED = 3
+
+
+class UsageError(InputError):
     """A user error: printed as one line, exit status 2."""
+
+
+def _maybe(v, spec):
+    return "n/a" if v is None else format(v, spec)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -123,7 +132,7 @@ def _positive(text):
 def _cmd_simulate(args) -> int:
     import numpy as np
 
-    from .controllers import ElementwiseController, SynchronizedController
+    from .controllers import table2_controller
     from .metrics import summarize
     from .plants import table2_plant
     from .simulate import simulate
@@ -135,8 +144,8 @@ def _cmd_simulate(args) -> int:
             raise UsageError(f"--{name} needs {plant.n} components for the Table 2 plant, got {len(getattr(args, name))}")
     if args.dt > args.T:
         raise UsageError(f"--dt {args.dt:g} must not exceed --T {args.T:g}")
-    cls = SynchronizedController if args.controller == "sync" else ElementwiseController
-    res = simulate(plant, cls.from_params(params), params.observer, np.array(args.x1), np.array(args.x2),
+    res = simulate(plant, table2_controller(args.controller, params), params.observer, np.array(args.x1),
+                   np.array(args.x2),
                    T=args.T, dt=args.dt, method=args.method, save_every=args.save_every)
     summary = summarize(res, tol=args.tol)
     if args.out:
@@ -232,11 +241,14 @@ def _cmd_montecarlo(args) -> int:
             import distributed  # noqa: F401
         except ImportError:
             raise UsageError(f"--scheduler: {INSTALL_HINT}") from None
-    kw = dict(controller=args.controller, params=params, T=args.T, dt=args.dt, seed=args.seed,
-              sphere=args.sphere, x2_radius=args.x2_radius, tol=args.tol, bound=args.bound,
-              chunk=args.chunk, progress=progress, scheduler=args.scheduler)
+    from .plants import table2_plant
+
+    plant = table2_plant()
+    kw = dict(T=args.T, dt=args.dt, seed=args.seed, sphere=args.sphere, x2_radius=args.x2_radius,
+              z0_radius=args.z0_radius, tol=args.tol, bound=args.bound, chunk=args.chunk, progress=progress,
+              scheduler=args.scheduler)
     if args.sweep:
-        rows = mc.radius_sweep(args.sweep, args.n, out=args.out, **kw)
+        rows = mc.radius_sweep(plant, args.controller, params, args.sweep, args.n, out=args.out, **kw)
         out = {"sweep": rows}
         if args.out:
             from pathlib import Path
@@ -250,10 +262,11 @@ def _cmd_montecarlo(args) -> int:
             print(json.dumps(out))
         else:
             for r in rows:
-                print(f"R = {r['radius']:>10g}: worst settling time {r['max_settling_time']} s, "
-                      f"tightness {r['tightness']:.4f}, violations {r['violations']}, diverged {r['diverged']}")
-        return 0
-    res = mc.run_montecarlo(args.n, args.radius, out=args.out, **kw)
+                print(f"R = {r['radius']:>10g}: worst settling time {_maybe(r['max_settling_time'], '.4f')} s, "
+                      f"tightness {_maybe(r['tightness'], '.3f')}, violations {r['violations']}, "
+                      f"diverged {r['diverged']}")
+        return EXIT_BOUND_FAILED if any(r["failures"] for r in rows) else 0
+    res = mc.run_montecarlo(plant, args.controller, params, args.n, args.radius, out=args.out, **kw)
     s = res.summary()
     if args.out:
         mc.write_outputs(args.out, res, s)
@@ -266,12 +279,13 @@ def _cmd_montecarlo(args) -> int:
               + ", ".join(f"{k} {v:.4f}" for k, v in s["quantiles"].items()))
         print(f"T_c (37) = {s['T_c']:.4f} s, T_c-bar (50) = {s['T_c_classical']:.4f} s; "
               f"tightness max/T_c = {s['tightness']}")
-        print(f"violations of the bound {s['bound']:.4f} s: {s['violations']}; diverged: {s['diverged']}")
+        print(f"violations of the bound {s['bound']:.4f} s: {s['violations']}; stopped early (diverged or "
+              f"failed): {s['diverged']}")
         for v in s["violation_list"][:10]:
             print(f"  violation: trajectory {v['index']} x1(0) = {v['x1_0']} settles at {v['settling_time']}")
         if args.out:
             print(f"wrote {args.out}/montecarlo.json and montecarlo_hist.png")
-    return 0
+    return EXIT_BOUND_FAILED if s["failures"] else 0
 
 
 # ------------------------------------------------------------------ main ----
@@ -330,6 +344,8 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--seed", type=_nonneg_int, default=0)
     pm.add_argument("--sphere", action="store_true", help="sample on the sphere instead of in the ball")
     pm.add_argument("--x2-radius", dest="x2_radius", type=_num, default=None, help="radius for x2(0) (default R)")
+    pm.add_argument("--z0-radius", dest="z0_radius", type=_num, default=None,
+                    help="radius of the initial observer error z0(0) - x2(0) (default R)")
     pm.add_argument("--bound", type=_positive, default=None, help="bound to check (default T_c of (37))")
     pm.add_argument("--chunk", type=_pos_int, default=1000, help="trajectories per chunk")
     pm.add_argument("--out", default=None,
@@ -349,10 +365,7 @@ def main(argv=None) -> int:
     try:
         args = parser.parse_args(argv)
         return int(args.func(args) or 0)
-    except UsageError as e:
-        print(f"ftsc: error: {e}", file=sys.stderr)
-        return 2
-    except (ValueError, TypeError) as e:
+    except InputError as e:  # bad input only: anything else is a bug and shows its traceback
         print(f"ftsc: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

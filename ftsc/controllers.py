@@ -18,11 +18,16 @@ import math
 
 import numpy as np
 
+from . import _checks as C
+from ._callcheck import check_out_function
+from ._checks import InputTypeError, InputValueError
 from ._jit import njit_leaf
 from .params import FTSCParams, ReachingLaw, SlidingManifold
 from .signs import _abs_pow2, _norm, _pow_norm, _pow_norm2, _sig, _sign
 
 __all__ = [
+    "Controller",
+    "table2_controller",
     "SynchronizedController",
     "ElementwiseController",
     "ZeroInput",
@@ -132,7 +137,7 @@ def _ew_coeffs(x, y, cp):
 
     Returns ``(s_s_i, ds_s_i/dt, branch)``; the trigger s-bar*_i of (44) is taken
     per component.  (46) is used with the factor 2 of d/dt(l4 |x| x) = 2 l4 |x| x'
-    (DESIGN.md errata 4).
+    (erratum 4 in docs/errata.md).
     """
     a1 = cp[0]
     b1 = cp[1]
@@ -176,8 +181,8 @@ def _zero_law(x1, x2, zhat, f0v, cp, v):
         v[i] = 0.0
 
 
-#: built-in laws and their codes in the cached kernel (see ftsc._kernel)
-BUILTIN_LAWS = {_sync_law: 0.0, _ew_law: 1.0, _zero_law: 2.0}
+#: built-in laws and their integer codes in the built-in loop (see ftsc._kernel)
+BUILTIN_LAWS = {_sync_law: 0, _ew_law: 1, _zero_law: 2}
 
 
 # ------------------------------------------------------------ classes
@@ -190,19 +195,67 @@ def _pack(manifold: SlidingManifold, reaching: ReachingLaw, lfun) -> np.ndarray:
                      r.alpha2, r.beta2, r.p2, r.g2], dtype=float)
 
 
-def _vec(name, a, n=None):
-    arr = np.ascontiguousarray(a, dtype=float)
-    if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
-        raise ValueError(f"{name} must be a 1-D array" + (f" of length {n}" if n else "") + f", got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr}")
-    return arr
+_LAW_SIGNATURE = "law(x1, x2, zhat, f0v, cp, v)"
+_LAW_HINT = "write v in place (the control is u = -G0^-1 v)"
 
 
-class _Controller:
-    name = "controller"
-    law = None
-    cp = np.zeros(0)
+class Controller:
+    """A control law that runs in every ftsc driver (simulate, batch, Monte Carlo, plots).
+
+    The protocol is one function ``law(x1, x2, zhat, f0v, cp, v)`` that writes
+    ``v`` (shape (n,)) in place; the control applied is ``u = -G0^-1 v``, held
+    over the sampling period.  Its arguments are the measured state ``x1``,
+    ``x2``, the disturbance estimate ``zhat`` (the observer's z1, or the true
+    Delta with :class:`ftsc.IdealEstimate`), the value ``f0v`` of f0 at the
+    state, and ``cp``, the law's constants as a 1-D float array.  Compile the law
+    with ``numba.njit(cache=True)`` to run it inside the compiled loop (and have
+    that loop cached on disk); a plain Python function runs the loop in the
+    interpreter.  The built-in :class:`SynchronizedController` and
+    :class:`ElementwiseController` are controllers of this kind.
+
+    Parameters
+    ----------
+    law : callable
+    constants : array_like
+        Passed to ``law`` as ``cp`` (per-trajectory variants in
+        :func:`ftsc.batch.simulate_batch` via ``controller_params``).
+    name : str
+
+    Examples
+    --------
+    >>> import numba
+    >>> @numba.njit(cache=True)
+    ... def pd_law(x1, x2, zhat, f0v, cp, v):   # v = kp x1 + kd x2 + f0 + zhat
+    ...     for i in range(x1.shape[0]):
+    ...         v[i] = cp[0] * x1[i] + cp[1] * x2[i] + f0v[i] + zhat[i]
+    >>> ctrl = Controller(pd_law, [4.0, 4.0], name="pd")
+    """
+
+    def __init__(self, law, constants=(), name: str = "custom"):
+        if not callable(law):
+            raise InputTypeError(f"controller law must be callable, got {type(law).__name__}")
+        if not isinstance(name, str) or not name:
+            raise InputTypeError(f"controller name must be a non-empty string, got {name!r}")
+        cp = np.atleast_1d(C.real("controller constants", constants))
+        if cp.size == 0:
+            cp = np.zeros(1)
+        if cp.ndim != 1:
+            raise InputValueError(f"controller constants must be a 1-D array, got shape {cp.shape}")
+        self.law = law
+        self.cp = np.ascontiguousarray(cp, dtype=float)
+        self.name = name
+
+    def __repr__(self) -> str:
+        py = getattr(self.law, "py_func", self.law)
+        return f"Controller({getattr(py, '__qualname__', self.law)!r}, constants={self.cp.tolist()}, name={self.name!r})"
+
+    def check(self, x1, x2, zhat, f0v, cp=None) -> np.ndarray:
+        """Call the law once and raise (one line naming it) on a wrong signature, shape or value; returns v."""
+        x1 = np.ascontiguousarray(x1, float)
+        args = (x1.copy(), np.ascontiguousarray(x2, float).copy(), np.ascontiguousarray(zhat, float).copy(),
+                np.ascontiguousarray(f0v, float).copy(), self.cp if cp is None else cp, np.empty(x1.shape[0]))
+        return check_out_function(self.law, f"controller {self.name!r} law", args, _LAW_SIGNATURE, _LAW_HINT,
+                                  require_finite=False)
 
     def v(self, x1, x2, zhat, f0v) -> np.ndarray:
         """The law's output ``v`` (the control is ``u = -G0^{-1} v``)."""
@@ -220,18 +273,36 @@ class _Controller:
         return -np.linalg.solve(G0, v)
 
 
-class _SlidingModeController(_Controller):
+def _vec(name, a, n=None):
+    arr = np.ascontiguousarray(C.real(name, a), dtype=float)
+    if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
+        raise InputValueError(f"{name} must be a 1-D array" + (f" of length {n}" if n else "") + f", got shape {arr.shape}")
+    return arr
+
+
+class _SlidingModeController(Controller):
     """Shared construction of the two sliding-mode laws: manifold, reaching law, packed constants."""
 
     _switching = None  # staticmethod returning the two switching constants for the manifold
+    _law = None
+    _name = ""
 
-    def __init__(self, manifold: SlidingManifold | None = None, reaching: ReachingLaw | None = None):
-        self.manifold = manifold or SlidingManifold()
-        self.reaching = reaching or ReachingLaw()
-        self.cp = _pack(self.manifold, self.reaching, self._switching)
+    def __init__(self, manifold: SlidingManifold, reaching: ReachingLaw):
+        if not isinstance(manifold, SlidingManifold):
+            raise InputTypeError(f"manifold must be a SlidingManifold, got {type(manifold).__name__}")
+        if not isinstance(reaching, ReachingLaw):
+            raise InputTypeError(f"reaching must be a ReachingLaw, got {type(reaching).__name__}")
+        self.manifold = manifold
+        self.reaching = reaching
+        super().__init__(type(self)._law, _pack(manifold, reaching, type(self)._switching), type(self)._name)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.manifold!r}, {self.reaching!r})"
 
     @classmethod
     def from_params(cls, params: FTSCParams):
+        if not isinstance(params, FTSCParams):
+            raise InputTypeError(f"params must be FTSCParams (e.g. ftsc.table2()), got {type(params).__name__}")
         return cls(params.manifold, params.reaching)
 
     def sliding_variable(self, x1, x2):
@@ -246,15 +317,16 @@ class SynchronizedController(_SlidingModeController):
     ``u = -G0^{-1} (a2 sig_n^p2(s) + b2 sig_n^g2(s) + ds_s/dt + f0 + z1)``,
     ``s = x2 + s_s``.  On the manifold (s* = 0) the derivative of s_s is evaluated
     in the singularity-free form ``-J(x1)`` of (41)-(43); the paper prints (41)
-    with ``+J``, but (42) gives ``J = -ds_s/dt`` there, so ``-J`` is what (28) is.
+    with ``+J``, but (42) gives ``J = -ds_s/dt`` there, so ``-J`` is what (28) is
+    (erratum 11 in docs/errata.md).
 
     References
     ----------
     (28)-(36), (41)-(43), Theorems 3-4 of [1].
     """
 
-    name = "sync"
-    law = staticmethod(_sync_law)
+    _name = "sync"
+    _law = staticmethod(_sync_law)
     _switching = staticmethod(switching_constants)
 
     def switching_manifold(self, x1, x2):
@@ -275,15 +347,15 @@ class ElementwiseController(_SlidingModeController):
     """Element-wise fixed-time baseline (44)-(48) of Lemma 4 (classical sign functions).
 
     The trigger s-bar* is taken per component, and (46) carries the factor 2
-    (DESIGN.md errata 4).
+    (erratum 4 in docs/errata.md).
 
     References
     ----------
     (44)-(48), Lemma 4 of [1].
     """
 
-    name = "elementwise"
-    law = staticmethod(_ew_law)
+    _name = "elementwise"
+    _law = staticmethod(_ew_law)
     _switching = staticmethod(elementwise_switching_constants)
 
     def switching_manifold(self, x1, x2):
@@ -295,11 +367,20 @@ class ElementwiseController(_SlidingModeController):
                 np.array([int(o[2]) for o in out]))
 
 
-class ZeroInput(_Controller):
+class ZeroInput(Controller):
     """u = 0: the open-loop plant (used to check the integrators' order)."""
 
-    name = "zero"
-    law = staticmethod(_zero_law)
-
     def __init__(self):
-        self.cp = np.zeros(1)
+        super().__init__(_zero_law, np.zeros(1), "zero")
+
+    def __repr__(self) -> str:
+        return "ZeroInput()"
+
+
+def table2_controller(kind: str = "sync", params: FTSCParams | None = None) -> _SlidingModeController:
+    """The paper's controller with Table 2 gains: ``"sync"`` (28) or ``"elementwise"`` (44)."""
+    kinds = {"sync": SynchronizedController, "elementwise": ElementwiseController}
+    C.choice("kind", kind, tuple(kinds))
+    from .params import table2
+
+    return kinds[kind].from_params(table2() if params is None else params)

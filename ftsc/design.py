@@ -18,8 +18,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import _checks as C
+from ._checks import InputTypeError, InputValueError
 from .params import FTSCParams
-from .simulate import _check_positive_number
 
 __all__ = ["design_for_deadline", "Design"]
 
@@ -40,6 +41,24 @@ class Design:
                 "controller_scale": self.controller_scale, "observer_scale": self.observer_scale,
                 "params": self.params.to_flat()}
 
+    def controller(self, kind: str = "sync"):
+        """The designed controller: ``"sync"`` (28) or ``"elementwise"`` (44) with the scaled gains."""
+        from .controllers import table2_controller
+
+        return table2_controller(kind, self.params)
+
+    def verify(self, plant, n: int, radius: float, *, controller: str = "sync", T=None, dt=1e-4, **kw):
+        """Monte Carlo check of the design on ``plant``: :func:`ftsc.montecarlo.run_montecarlo` with these gains.
+
+        ``T`` defaults to the deadline rounded up to a multiple of ``dt`` (at least 1.1 x deadline).
+        """
+        from .montecarlo import run_montecarlo
+
+        if T is None:
+            dt = C.positive_number("dt", dt)
+            T = math.ceil(1.1 * self.deadline / dt) * dt
+        return run_montecarlo(plant, controller, self.params, n, radius, T=T, dt=dt, **kw)
+
 
 def _scale_observer(p: FTSCParams, s: float) -> FTSCParams:
     o = p.observer
@@ -53,7 +72,8 @@ def _t_ob(p: FTSCParams, s: float) -> float:
         return math.inf
 
 
-def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: float = 0.25) -> Design:
+def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: float = 0.25,
+                        plant=None) -> Design:
     """Scale the gains of ``params`` so that the bound T_c (37) equals ``deadline``.
 
     The observer gets at most ``observer_share`` of the deadline: if its bound
@@ -64,24 +84,34 @@ def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: 
     deadline), so that ``T_c = deadline`` exactly.  Exponents, eps, sigma and delta
     are kept.
 
+    With ``plant``, the plant's declared sup ||dDelta/dt|| is checked against
+    delta first (Assumption 1): a design for a disturbance the bound does not
+    cover is refused.
+
     Raises
     ------
-    ValueError
-        ``deadline`` not finite and > 0, or ``observer_share`` not in (0, 1).
+    InputValueError
+        ``deadline`` not finite and > 0, ``observer_share`` not in (0, 1), or a
+        plant whose disturbance the parameters do not bound.
     """
-    D = _check_positive_number("deadline", deadline)
-    if not 0 < observer_share < 1:
-        raise ValueError(f"observer_share must satisfy 0 < observer_share < 1, got {observer_share!r}")
+    if not isinstance(params, FTSCParams):
+        raise InputTypeError(f"params must be FTSCParams (e.g. ftsc.table2()), got {params!r}")
+    D = C.positive_number("deadline", deadline)
+    share = C.positive_number("observer_share", observer_share)
+    if not share < 1:
+        raise InputValueError(f"observer_share must satisfy 0 < observer_share < 1, got {observer_share!r}")
+    if plant is not None:
+        params.check_plant(plant)
     cb = params.controller_bound()
     s_obs = 1.0
     p_obs = params
-    target = observer_share * D
+    target = share * D
     if cb.T_ob > target:  # speed the observer up to its share of the deadline
         lo, hi = 1.0, 2.0
         while _t_ob(params, hi) > target:
             hi *= 2.0
             if hi > 1e12:
-                raise ValueError(f"no observer gains reach T_ob = {target:g} s (deadline {D:g} s)")
+                raise InputValueError(f"no observer gains reach T_ob = {target:g} s (deadline {D:g} s)")
         for _ in range(200):
             mid = math.sqrt(lo * hi)
             if _t_ob(params, mid) > target:

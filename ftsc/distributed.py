@@ -20,8 +20,8 @@ def require_distributed():
     return distributed
 
 
-def map_chunks(scheduler: str, spec: dict, chunks, finished) -> None:
-    """Run ``run_chunk(spec, start, size)`` for each ``(c, start, size)``; call ``finished(c, data)``."""
+def map_chunks(scheduler: str, spec: dict, chunks, finished, plant, controller) -> None:
+    """Run ``run_chunk(spec, start, size, plant, controller)`` for each ``(c, start, size)``; call ``finished(c, data)``."""
     distributed = require_distributed()
     from .montecarlo import run_chunk
 
@@ -40,8 +40,8 @@ def map_chunks(scheduler: str, spec: dict, chunks, finished) -> None:
     try:
         futures = {}
         for c, start, size in chunks:
-            fut = client.submit(run_chunk, spec, start, size, key=f"ftsc-chunk-{spec['seed']}-{c}-{start}",
-                                pure=False)
+            fut = client.submit(run_chunk, spec, start, size, plant, controller,
+                                key=f"ftsc-chunk-{spec['seed']}-{c}-{start}", pure=False)
             futures[fut] = c
         for fut in distributed.as_completed(list(futures)):
             finished(futures[fut], fut.result())

@@ -1,4 +1,4 @@
-"""Performance metrics of a run (DESIGN.md section 3, Section 4 of [1]).
+"""Performance metrics of a run (definitions in docs/theory.md; Section 4 of [1]).
 
 * settling time of component i at ``tol``: the first time after which
   ``|x1_i| <= tol`` until the end of the run (NaN if it never settles);
@@ -11,6 +11,8 @@
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -137,13 +139,14 @@ def ratio_persistence_deviation(result, t_start, t_end) -> float:
     return worst
 
 
-def observer_tolerance(k3, dt, floor=1e-2) -> float:
-    """Level of ||z1 - Delta|| at which the observer counts as settled: max(floor, 5 k3 dt).
+def observer_tolerance(k3, dt, floor=1e-2, n=1) -> float:
+    """Level of ||z1 - Delta|| at which the observer counts as settled: max(floor, 5 k3 dt sqrt(n)).
 
     With a fixed step the sign term of (13) leaves a chattering residue of order
-    k3 dt in z1, so a fixed level would never be reached at a coarse dt.
+    k3 dt in each component of z1 (so of order k3 dt sqrt(n) in its norm), and a
+    fixed level would never be reached at a coarse dt.
     """
-    return max(floor, 5.0 * k3 * dt)
+    return max(floor, 5.0 * k3 * dt * math.sqrt(n))
 
 
 def observer_settling_time(result, tol=1e-2) -> float:

@@ -1,21 +1,27 @@
-"""Monte Carlo certification of the settling-time bound T_c (37) of [1].
+"""Monte Carlo certification of the settling-time bound T_c (37) of [1], for any plant and controller.
 
 Initial states are drawn per trajectory from its own random stream
 (``SeedSequence(seed, spawn_key=(i,))``), so the sample of trajectory i -- and
 every result -- is the same however the run is split into chunks or workers.
+Each sample stays within what the bounds assume:
 
 * x1(0), x2(0): uniform in the ball (or on the sphere) of radius R (x2: radius
   ``x2_radius``, default R);
-* z0(0) = x2(0); z1(0) = Delta(0) + e with e uniform in the ball of radius sigma,
-  so Assumption 1 holds with the sigma used for the bound.
+* z0(0) = x2(0) + e0 with e0 uniform in the ball of radius ``z0_radius``
+  (default R): Theorem 2's T_ob1 = gamma_ob holds for any initial z0 error;
+* z1(0) = Delta(0) + e1 with e1 uniform in the ball of radius sigma, so
+  Assumption 1 (with sigma bounding the initial estimate error, erratum 6)
+  holds with the sigma of the bound.
 
 A run reports the settling times against T_c and T_c-bar, the tightness
-(max observed / T_c), every violation (a component not settled by T_c), and the
-runs that diverged.
+(max observed / T_c), the observer's settling time against T_ob, and every
+failure of the bound: a trajectory that settles after the bound, does not settle
+by T, or stops early (diverges, singular G0, a user function raises).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import sys
@@ -24,22 +30,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _checks as C
+from ._checks import InputTypeError, InputValueError
+from ._kernel import Status, _function_identity
 from .batch import simulate_batch
-from .controllers import ElementwiseController, SynchronizedController
-from .params import FTSCParams, table2
-from .plants import table2_plant
+from .controllers import Controller, ElementwiseController, SynchronizedController, _SlidingModeController
 from .metrics import observer_tolerance
-from .simulate import _check_positive_number
+from .params import FTSCParams
+from .plants import AffinePlant
 
-__all__ = ["sample_initial_states", "run_montecarlo", "MonteCarloResult", "radius_sweep"]
-
-
-def _check_int(name, v, lo=1):
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer, got {v!r}")
-    if v < lo:
-        raise ValueError(f"{name} must be >= {lo}, got {name} = {v}")
-    return int(v)
+__all__ = ["sample_initial_states", "run_montecarlo", "MonteCarloResult", "radius_sweep", "plot_histogram",
+           "plot_sweep"]
 
 
 def _ball(rng, n, radius, sphere):
@@ -49,25 +50,34 @@ def _ball(rng, n, radius, sphere):
     return r * d
 
 
-def sample_initial_states(n_traj, radius, *, seed=0, start=0, sphere=False, x2_radius=None, sigma=0.0,
-                          delta0=None, n=3):
-    """Initial states of trajectories ``start .. start + n_traj - 1``: (x1, x2, z0, z1), each (n_traj, n)."""
-    n_traj = _check_int("n", n_traj)
-    radius = _check_positive_number("radius", radius)
-    x2r = radius if x2_radius is None else float(x2_radius)
-    if not (x2r >= 0 and math.isfinite(x2r)):
-        raise ValueError(f"x2_radius must be finite and >= 0, got {x2_radius!r}")
-    seed = _check_int("seed", seed, lo=0)
-    delta0 = np.zeros(n) if delta0 is None else np.asarray(delta0, float)
+def sample_initial_states(n_traj, radius, *, n, seed=0, start=0, sphere=False, x2_radius=None, z0_radius=0.0,
+                          sigma=0.0, delta0=None):
+    """Initial states of trajectories ``start .. start + n_traj - 1``: (x1, x2, z0, z1), each (n_traj, n).
+
+    ``z0 = x2 + e0`` with ||e0|| <= ``z0_radius``; ``z1 = delta0 + e1`` with
+    ||e1|| <= ``sigma`` (both uniform in the ball).
+    """
+    n_traj = C.integer("n_traj", n_traj)
+    n = C.integer("n", n)
+    radius = C.positive_number("radius", radius)
+    x2r = radius if x2_radius is None else C.nonnegative_number("x2_radius", x2_radius)
+    z0r = C.nonnegative_number("z0_radius", z0_radius)
+    sigma = C.nonnegative_number("sigma", sigma)
+    seed = C.integer("seed", seed, lo=0)
+    start = C.integer("start", start, lo=0)
+    sphere = C.boolean("sphere", sphere)
+    delta0 = np.zeros(n) if delta0 is None else C.vector("delta0", delta0, n)
     X1 = np.empty((n_traj, n))
     X2 = np.empty((n_traj, n))
+    Z0 = np.empty((n_traj, n))
     Z1 = np.empty((n_traj, n))
     for j in range(n_traj):
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(start + j,)))
         X1[j] = _ball(rng, n, radius, sphere)
         X2[j] = _ball(rng, n, x2r, sphere) if x2r > 0 else 0.0
         Z1[j] = delta0 + (_ball(rng, n, sigma, False) if sigma > 0 else 0.0)
-    return X1, X2, X2.copy(), Z1
+        Z0[j] = X2[j] + (_ball(rng, n, z0r, False) if z0r > 0 else 0.0)
+    return X1, X2, Z0, Z1
 
 
 @dataclass
@@ -76,6 +86,7 @@ class MonteCarloResult:
 
     x1_0: np.ndarray
     x2_0: np.ndarray
+    z0_0: np.ndarray
     z1_0: np.ndarray
     settling_times: np.ndarray
     observer_settling_time: np.ndarray
@@ -84,6 +95,7 @@ class MonteCarloResult:
     bound: float
     T_c: float
     T_c_classical: float
+    T_ob: float
     settings: dict = field(default_factory=dict)
     gamma_c1: float = float("nan")
     gamma_c2: float = float("nan")
@@ -92,23 +104,36 @@ class MonteCarloResult:
     def settling_time(self) -> np.ndarray:
         return self.settling_times.max(axis=1)
 
+    def _entry(self, i):
+        st = self.settling_time[i]
+        return {"index": int(i), "x1_0": self.x1_0[i].tolist(), "x2_0": self.x2_0[i].tolist(),
+                "z0_0": self.z0_0[i].tolist(), "z1_0": self.z1_0[i].tolist(), "status": str(self.status[i]),
+                "settling_time": None if not np.isfinite(st) else float(st)}
+
     def violations(self) -> list[dict]:
-        """Trajectories with a component not settled by the bound (settled later, or not by T)."""
-        out = []
+        """Trajectories that ran to T but did not settle by the bound (settled later, or not by T)."""
         st = self.settling_time
-        for i in np.flatnonzero((self.status == "success") & ~(st <= self.bound)):
-            out.append({"index": int(i), "x1_0": self.x1_0[i].tolist(), "x2_0": self.x2_0[i].tolist(),
-                        "z1_0": self.z1_0[i].tolist(),
-                        "settling_time": None if not np.isfinite(st[i]) else float(st[i])})
-        return out
+        return [self._entry(i) for i in np.flatnonzero((self.status == Status.SUCCESS) & ~(st <= self.bound))]
+
+    def stopped(self) -> list[dict]:
+        """Trajectories that stopped early (diverged, singular G0, a user function raised): each a failure."""
+        return [self._entry(i) for i in np.flatnonzero(self.status != Status.SUCCESS)]
+
+    @property
+    def failures(self) -> int:
+        """Violations plus trajectories that stopped early: 0 is what certifies the bound on the sample."""
+        return len(self.violations()) + len(self.stopped())
 
     def summary(self) -> dict:
-        ok = self.status == "success"
+        ok = self.status == Status.SUCCESS
         st = self.settling_time[ok]
         fin = st[np.isfinite(st)]
         q = {f"q{int(p * 100)}": float(np.quantile(fin, p)) for p in (0.5, 0.9, 0.99)} if fin.size else {}
         mx = float(fin.max()) if fin.size else None
         viol = self.violations()
+        stopped = self.stopped()
+        ot = self.observer_settling_time[ok]
+        ot_fin = ot[np.isfinite(ot)]
         return {
             "n": int(len(self.status)),
             "max_settling_time": mx,
@@ -118,6 +143,7 @@ class MonteCarloResult:
             "not_settled_by_T": int(np.sum(ok & ~np.isfinite(self.settling_time))),
             "T_c": self.T_c,
             "T_c_classical": self.T_c_classical,
+            "T_ob": self.T_ob,
             "gamma_c1": self.gamma_c1,
             "gamma_c2": self.gamma_c2,
             "bound": self.bound,
@@ -125,9 +151,14 @@ class MonteCarloResult:
             "tightness_classical": None if mx is None else mx / self.T_c_classical,
             "violations": len(viol),
             "violation_list": viol[:100],
-            "diverged": int(np.sum(~ok)),
-            "max_sync_spread": float(np.nanmax(self.settling_times.max(1) - self.settling_times.min(1))) if fin.size else None,
-            "max_observer_settling_time": float(np.nanmax(self.observer_settling_time)) if ok.any() else None,
+            "diverged": len(stopped),
+            "stopped_list": stopped[:100],
+            "failures": len(viol) + len(stopped),
+            "max_sync_spread": float(np.nanmax(self.settling_times.max(1) - self.settling_times.min(1)))
+            if fin.size else None,
+            "max_observer_settling_time": float(ot_fin.max()) if ot_fin.size else None,
+            "observer_not_settled": int(np.sum(~np.isfinite(ot))),
+            "observer_late": int(np.sum(ot_fin > self.T_ob)) if np.isfinite(self.T_ob) else None,
             "settings": self.settings,
         }
 
@@ -137,11 +168,17 @@ class _Progress:
         self.total, self.chunks, self.stream, self.label = total, chunks, stream, label
         self.t0 = time.perf_counter()
         self.base = 0
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+
+    def note(self, text):
+        if self.stream is not None:
+            self.stream.write(f"{self.label}: {text}\n")
+            self.stream.flush()
 
     def start(self, reused_traj, reused_chunks):
         self.base = reused_traj
-        if self.stream is not None and reused_chunks:
-            self.stream.write(f"{self.label}: resuming, {reused_chunks}/{self.chunks} chunks already done\n")
+        if reused_chunks:
+            self.note(f"resuming, {reused_chunks}/{self.chunks} chunks already done")
 
     def __call__(self, done, chunks_done):
         if self.stream is None:
@@ -150,76 +187,157 @@ class _Progress:
         new = done - self.base
         rate = new / el if el > 0 and new > 0 else float("nan")
         eta = (self.total - done) / rate if rate > 0 else float("nan")
-        self.stream.write(f"\r{self.label}: chunk {chunks_done}/{self.chunks}, {done}/{self.total} trajectories, "
-                          f"{rate:.0f}/s, ETA {eta:.0f} s   ")
-        if done >= self.total:
-            self.stream.write("\n")
+        line = (f"{self.label}: chunk {chunks_done}/{self.chunks}, {done}/{self.total} trajectories, "
+                f"{rate:.0f}/s, ETA {eta:.0f} s")
+        if self.tty:
+            self.stream.write(f"\r{line}   " + ("\n" if done >= self.total else ""))
+        else:  # a log file or a pipe: one line per chunk
+            self.stream.write(line + "\n")
         self.stream.flush()
 
 
-def _run_spec(n, radius, controller, params, T, dt, seed, sphere, x2_radius, tol, chunk):
-    return {"n": n, "radius": radius, "controller": controller, "params": params.to_flat(), "T": T, "dt": dt,
-            "seed": seed, "sphere": bool(sphere), "x2_radius": radius if x2_radius is None else float(x2_radius),
-            "tol": tol, "chunk": chunk, "plant": "Table 2 plant", "ftsc_sampling": 1}
+def _array_digest(a) -> str:
+    return hashlib.sha256(np.ascontiguousarray(a, float).tobytes()).hexdigest()[:16]
 
 
-def run_chunk(spec: dict, start: int, m: int) -> dict:
+def loop_identity(plant: AffinePlant, controller: Controller) -> dict:
+    """JSON-able identity of a plant and a controller, for a run's manifest."""
+    def fid(f):
+        py = getattr(f, "py_func", f)
+        ident = _function_identity(f)
+        return f"{getattr(py, '__module__', '?')}.{getattr(py, '__qualname__', '?')}#{(ident or 'nosource')[:16]}"
+    return {"plant": plant.name, "n": plant.n, "f0": fid(plant.f0), "G0": fid(plant.G0),
+            "disturbance": fid(plant.disturbance), "f0_params": _array_digest(plant.f0_params),
+            "G0_params": _array_digest(plant.G0_params), "disturbance_params": _array_digest(plant.disturbance_params),
+            "G0_constant": plant.G0_constant, "controller": controller.name, "law": fid(controller.law),
+            "controller_constants": controller.cp.tolist()}
+
+
+def _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radius, z0_radius, tol, chunk):
+    return {"n": n, "radius": radius, "params": params.to_flat(), "T": T, "dt": dt, "seed": seed,
+            "sphere": bool(sphere), "x2_radius": radius if x2_radius is None else float(x2_radius),
+            "z0_radius": radius if z0_radius is None else float(z0_radius), "tol": tol, "chunk": chunk,
+            "loop": loop_identity(plant, controller), "ftsc_sampling": 2}
+
+
+def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Controller) -> dict:
     """Simulate trajectories ``start .. start + m - 1`` of a run (top-level: runs on Dask workers too)."""
     params = FTSCParams.from_flat(**spec["params"])
-    plant = table2_plant()
-    cls = SynchronizedController if spec["controller"] == "sync" else ElementwiseController
-    X1, X2, Z0, Z1 = sample_initial_states(m, spec["radius"], seed=spec["seed"], start=start,
+    X1, X2, Z0, Z1 = sample_initial_states(m, spec["radius"], n=plant.n, seed=spec["seed"], start=start,
                                            sphere=spec["sphere"], x2_radius=spec["x2_radius"],
-                                           sigma=params.disturbance.sigma, delta0=plant.eval_disturbance(0.0),
-                                           n=plant.n)
-    obs_tol = observer_tolerance(params.observer.k3, spec["dt"])
-    br = simulate_batch(plant, cls.from_params(params), params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
+                                           z0_radius=spec["z0_radius"], sigma=params.disturbance.sigma,
+                                           delta0=plant.eval_disturbance(0.0))
+    obs_tol = observer_tolerance(params.observer.k3, spec["dt"], n=plant.n)
+    br = simulate_batch(plant, controller, params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
                         T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol)
-    return {"x1_0": X1, "x2_0": X2, "z1_0": Z1, "settling_times": br.settling_times,
+    if np.any(br.status == Status.INTERRUPTED):
+        raise KeyboardInterrupt
+    return {"x1_0": X1, "x2_0": X2, "z0_0": Z0, "z1_0": Z1, "settling_times": br.settling_times,
             "observer_settling_time": br.observer_settling_time, "energy": br.energy,
-            "status": br.status.astype("U12")}
+            "status": br.status.astype("U16")}
 
 
-def run_montecarlo(n, radius, *, controller="sync", params: FTSCParams | None = None, T=10.0, dt=1e-4,
-                   seed=0, sphere=False, x2_radius=None, tol=1e-4, bound=None, chunk=1000,
+def _resolve_controller(controller, params: FTSCParams):
+    """A Controller for the run; the built-in names build it from ``params``."""
+    if isinstance(controller, str):
+        kinds = {"sync": SynchronizedController, "elementwise": ElementwiseController}
+        C.choice("controller", controller, tuple(kinds))
+        return kinds[controller].from_params(params), True
+    if not isinstance(controller, Controller):
+        raise InputTypeError(f"controller must be 'sync', 'elementwise' or an ftsc.Controller, got {controller!r}")
+    if isinstance(controller, _SlidingModeController):
+        if controller.manifold != params.manifold or controller.reaching != params.reaching:
+            raise InputValueError(
+                f"controller {controller.name!r} has gains other than params ({controller.manifold!r}, "
+                f"{controller.reaching!r}): T_c (37) of params would not be its bound; build it with "
+                f"{type(controller).__name__}.from_params(params)")
+        return controller, True
+    return controller, False
+
+
+def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, radius: float, *, T=10.0, dt=1e-4,
+                   seed=0, sphere=False, x2_radius=None, z0_radius=None, tol=1e-4, bound=None, chunk=1000,
                    progress=sys.stderr, out=None, scheduler=None) -> MonteCarloResult:
-    """Certify T_c for the Table 2 plant over ``n`` random initial states of radius ``radius``.
+    """Certify a settling-time bound for ``plant`` and ``controller`` over ``n`` random initial states.
 
-    (For other plants, use :func:`ftsc.batch.simulate_batch` directly.)
+    Parameters
+    ----------
+    plant : AffinePlant
+        Any plant; a plant that declares ``delta_bound`` above ``params``' delta
+        is refused (the bound would not cover it).
+    controller : 'sync', 'elementwise' or Controller
+        The names build the paper's controllers from ``params``; a
+        ``SynchronizedController``/``ElementwiseController`` must have the gains of
+        ``params``; a controller with a law of your own needs ``bound``.
+    params : FTSCParams
+        Observer gains used in the runs, and sigma, delta and the gains of the bound.
+    n, radius : int, float
+        Number of trajectories and radius R of the initial states.
+    T, dt, tol : float
+        Horizon, step and settling tolerance.
+    seed, sphere, x2_radius, z0_radius
+        Sampling (see the module docstring); ``z0_radius`` defaults to R.
+    bound : float, optional
+        The bound checked (default T_c of (37) for ``params``).
+    chunk, out, scheduler
+        Chunks of ``chunk`` trajectories; with ``out`` every finished chunk is
+        checkpointed into ``out/chunks`` beside a manifest (running again skips
+        finished chunks, a corrupt chunk is recomputed, another run's folder is
+        refused); ``scheduler`` is a Dask address ``tcp://host:port`` or
+        ``"local"`` (``None``: this process).
 
-    ``bound`` (default T_c of (37) for ``params``) is the bound checked; a
-    settling time above it -- or no settling by T -- is a violation.
-
-    The run is split into chunks of ``chunk`` trajectories.  With ``out``, every
-    finished chunk is written atomically into ``out/chunks`` beside a manifest of
-    the run's parameters; running again skips finished chunks (a corrupt chunk is
-    recomputed, a different manifest is refused).  ``scheduler`` is a Dask
-    scheduler address (``"tcp://host:port"``) or ``"local"`` for a LocalCluster;
-    ``None`` runs in this process.
+    Returns
+    -------
+    MonteCarloResult
+        ``.summary()["failures"]`` counts the trajectories that settle after the
+        bound, do not settle by T, or stop early; 0 certifies the bound on the sample.
     """
     from .checkpoint import ChunkStore
 
-    n = _check_int("n", n)
-    radius = _check_positive_number("radius", radius)
-    chunk = _check_int("chunk", chunk)
-    params = params or table2()
-    if controller not in ("sync", "elementwise"):
-        raise ValueError(f"controller must be 'sync' or 'elementwise', got {controller!r}")
-    T = _check_positive_number("T", T)
-    dt = _check_positive_number("dt", dt)
+    if not isinstance(plant, AffinePlant):
+        raise InputTypeError(f"plant must be an AffinePlant (e.g. ftsc.table2_plant()), got {plant!r}")
+    if not isinstance(params, FTSCParams):
+        raise InputTypeError(f"params must be FTSCParams (e.g. ftsc.table2()), got {params!r}")
+    params.check_plant(plant)
+    controller, paper_law = _resolve_controller(controller, params)
+    n = C.integer("n", n)
+    radius = C.positive_number("radius", radius)
+    chunk = C.integer("chunk", chunk)
+    T, dt, _ = C.horizon(T, dt)
+    tol = C.positive_number("tol", tol)
+    seed = C.integer("seed", seed, lo=0)
+    sphere = C.boolean("sphere", sphere)
+    if x2_radius is not None:
+        C.nonnegative_number("x2_radius", x2_radius)
+    if z0_radius is not None:
+        C.nonnegative_number("z0_radius", z0_radius)
+    if not paper_law and bound is None:
+        raise InputValueError(f"controller {controller.name!r} has a law of its own: give the bound to certify "
+                              "(bound=...), T_c (37) is the bound of the paper's controllers")
     cb, cl = params.controller_bound(), params.classical_controller_bound()
-    bound = cb.T_c if bound is None else _check_positive_number("bound", bound)
-    spec = _run_spec(n, radius, controller, params, T, dt, seed, sphere, x2_radius, tol, chunk)
+    bound = cb.T_c if bound is None else C.positive_number("bound", bound)
+    if T < bound:
+        raise InputValueError(f"T = {T:g} s is shorter than the bound {bound:.6g} s: a trajectory that settles "
+                              "between T and the bound could not be told from one that never settles; "
+                              f"use T >= {math.ceil(bound * 10) / 10:g}")
+    spec = _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radius, z0_radius, tol, chunk)
     starts = list(range(0, n, chunk))
     sizes = [min(chunk, n - s) for s in starts]
-    store = ChunkStore(out, spec) if out is not None else None
+    label = f"monte carlo ({controller.name}, R = {radius:g})"
+    prog = _Progress(n, len(starts), progress, label)
+    # check the plant and the law once, here, before any chunk is scheduled
+    X1, X2, Z0, Z1 = sample_initial_states(1, radius, n=plant.n, seed=seed, sphere=sphere, x2_radius=x2_radius,
+                                           z0_radius=spec["z0_radius"], sigma=params.disturbance.sigma,
+                                           delta0=plant.eval_disturbance(0.0))
+    plant.check(X1[0], X2[0], 0.0)
+    controller.check(X1[0], X2[0], Z1[0], plant.eval_f0(X1[0], X2[0], 0.0))
+    store = ChunkStore(out, spec, sizes=sizes, note=prog.note) if out is not None else None
     results: dict[int, dict] = {}
     if store is not None:
         for c in range(len(starts)):
             data = store.load(c)
             if data is not None:
                 results[c] = data
-    prog = _Progress(n, len(starts), progress, f"monte carlo ({controller}, R = {radius:g})")
     prog.start(sum(sizes[c] for c in results), len(results))
     pending = [c for c in range(len(starts)) if c not in results]
 
@@ -229,25 +347,33 @@ def run_montecarlo(n, radius, *, controller="sync", params: FTSCParams | None = 
         results[c] = data
         prog(sum(sizes[k] for k in results), len(results))
 
-    if scheduler is None:
-        for c in pending:
-            finished(c, run_chunk(spec, starts[c], sizes[c]))
-    else:
-        from .distributed import map_chunks
-        map_chunks(scheduler, spec, [(c, starts[c], sizes[c]) for c in pending], finished)
+    try:
+        if scheduler is None:
+            for c in pending:
+                finished(c, run_chunk(spec, starts[c], sizes[c], plant, controller))
+        else:
+            from .distributed import map_chunks
+            map_chunks(scheduler, spec, [(c, starts[c], sizes[c]) for c in pending], finished, plant, controller)
+    finally:
+        if store is not None:
+            store.close()
     parts = [results[c] for c in range(len(starts))]
-    cat = lambda k: np.concatenate([p[k] for p in parts])
-    settings = dict(spec, observer_tol=observer_tolerance(params.observer.k3, dt), sigma=params.disturbance.sigma,
-                    chunks=len(starts), chunks_reused=len(starts) - len(pending))
-    return MonteCarloResult(x1_0=cat("x1_0"), x2_0=cat("x2_0"), z1_0=cat("z1_0"),
+
+    def cat(k):
+        return np.concatenate([p[k] for p in parts])
+
+    settings = dict(spec, controller=controller.name, plant=plant.name,
+                    observer_tol=observer_tolerance(params.observer.k3, dt, n=plant.n),
+                    sigma=params.disturbance.sigma, chunks=len(starts), chunks_reused=len(starts) - len(pending))
+    return MonteCarloResult(x1_0=cat("x1_0"), x2_0=cat("x2_0"), z0_0=cat("z0_0"), z1_0=cat("z1_0"),
                             settling_times=cat("settling_times"),
                             observer_settling_time=cat("observer_settling_time"),
                             energy=cat("energy"), status=cat("status"),
-                            bound=bound, T_c=cb.T_c, T_c_classical=cl.T_c, settings=settings,
+                            bound=bound, T_c=cb.T_c, T_c_classical=cl.T_c, T_ob=cb.T_ob, settings=settings,
                             gamma_c1=cb.gamma_c1, gamma_c2=cb.gamma_c2)
 
 
-def radius_sweep(radii, n, out=None, **kw) -> list[dict]:
+def radius_sweep(plant, controller, params, radii, n, out=None, **kw) -> list[dict]:
     """Worst observed settling time for each radius (the LUB is approached as ||x0|| grows).
 
     With ``out``, each radius checkpoints into ``out/R<radius>``.
@@ -256,18 +382,16 @@ def radius_sweep(radii, n, out=None, **kw) -> list[dict]:
 
     rows = []
     for R in radii:
-        res = run_montecarlo(n, R, out=None if out is None else Path(out) / f"R{R:g}", **kw)
+        res = run_montecarlo(plant, controller, params, n, R, out=None if out is None else Path(out) / f"R{R:g}", **kw)
         s = res.summary()
         rows.append({"radius": float(R), **{k: s[k] for k in ("max_settling_time", "tightness", "violations",
-                                                               "diverged", "T_c", "T_c_classical", "gamma_c1",
-                                                               "gamma_c2")}})
+                                                               "diverged", "failures", "T_c", "T_c_classical",
+                                                               "gamma_c1", "gamma_c2")}})
     return rows
 
 
 def plot_histogram(res: MonteCarloResult):
     """Histogram of the settling times with T_c (37) and T_c-bar (50) marked."""
-    import matplotlib
-    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     st = res.settling_time[np.isfinite(res.settling_time)]
@@ -286,8 +410,6 @@ def plot_histogram(res: MonteCarloResult):
 
 
 def plot_sweep(rows):
-    import matplotlib
-    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     R = [r["radius"] for r in rows]
@@ -308,14 +430,18 @@ def plot_sweep(rows):
 
 
 def write_outputs(out, res: MonteCarloResult, summary: dict) -> None:
+    import os
+    import tempfile
     from pathlib import Path
+
     import matplotlib.pyplot as plt
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    tmp = out / "montecarlo.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2) + "\n")
-    tmp.replace(out / "montecarlo.json")
+    fd, tmp = tempfile.mkstemp(prefix=".montecarlo.json.", suffix=".tmp", dir=out)
+    with os.fdopen(fd, "w") as f:
+        f.write(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    os.replace(tmp, out / "montecarlo.json")
     fig = plot_histogram(res)
     fig.savefig(out / "montecarlo_hist.png", dpi=150)
     plt.close(fig)

@@ -6,7 +6,7 @@
     \\dot z_1 = -k_3 \\operatorname{sign}_c(z_0 - x_2).
 
 The printed (13) uses ``sig_c(z0)`` and ``sign_c(z0)``; only the output-error form
-gives the error dynamics (17) (DESIGN.md errata 1).
+gives the error dynamics (17) (erratum 1 in docs/errata.md).
 
 References
 ----------
@@ -22,7 +22,40 @@ import numpy as np
 from ._jit import njit_leaf
 from .params import ObserverGains
 
-__all__ = ["observer_rhs", "observer_gains_array"]
+__all__ = ["observer_rhs", "observer_gains_array", "IdealEstimate", "estimator_gains"]
+
+
+class IdealEstimate:
+    """Feed the controller the true disturbance Delta(t) instead of the observer's z1.
+
+    Pass it where an :class:`ftsc.ObserverGains` goes (``simulate(plant, ctrl,
+    IdealEstimate(), ...)``): the law receives ``zhat = Delta(t)``, as after the
+    observer has converged (Theorem 3 from ``t >= T_ob`` on).  z0 and z1 are still
+    integrated, with zero gains, and play no part in the loop.
+    """
+
+    name = "ideal"
+
+    def __repr__(self) -> str:
+        return "IdealEstimate()"
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, IdealEstimate)
+
+    def __hash__(self) -> int:
+        return hash(IdealEstimate)
+
+
+def estimator_gains(observer):
+    """``[k1, k2, k3, lam]`` for :class:`ObserverGains`, None for :class:`IdealEstimate`; else a clear error."""
+    from ._checks import InputTypeError
+
+    if isinstance(observer, IdealEstimate):
+        return None
+    if isinstance(observer, ObserverGains):
+        return observer_gains_array(observer)
+    hint = " (use ftsc.IdealEstimate() for the true disturbance)" if observer is False or observer is None else ""
+    raise InputTypeError(f"observer must be ObserverGains or IdealEstimate(), got {observer!r}{hint}")
 
 
 @njit_leaf
@@ -69,7 +102,7 @@ def observer_rhs(z0, z1, x2, known, gains: ObserverGains):
 
     References
     ----------
-    (13) of [1], in the output-error form (DESIGN.md errata 1).
+    (13) of [1], in the output-error form (erratum 1 in docs/errata.md).
     """
     arrs = [np.ascontiguousarray(a, dtype=float) for a in (z0, z1, x2, known)]
     n = arrs[0].shape

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from ._checks import InputValueError
+from ._version import __version__
 from .bounds import classical_controller_bound, controller_bound
 from .controllers import ElementwiseController, SynchronizedController
 from .metrics import (
@@ -54,7 +55,7 @@ MARKER = ".ftsc-reproduction"
 FIG7_SAMPLES = (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0, 1e3)
 
 
-class ReproduceError(Exception):
+class ReproduceError(InputValueError):
     """The output folder cannot be used; the message says why."""
 
 
@@ -90,7 +91,7 @@ def compute(*, dt=1e-5, T=20.0, save_every=None, progress=print, fig7_points=241
             raise RuntimeError(f"{name} run failed: {runs[name].message}")
     progress("[3/4] metrics, bounds (49)-(50) and the Fig. 7 sweep ...")
     sync, ew = runs["sync"], runs["elementwise"]
-    obs_tol = observer_tolerance(params.observer.k3, dt, OBS_TOL)
+    obs_tol = observer_tolerance(params.observer.k3, dt, OBS_TOL, n=plant.n)
     ms, me = summarize(sync, TOL, REL_TOL, obs_tol), summarize(ew, TOL, REL_TOL, obs_tol)
     t_ob = observer_settling_time(sync, obs_tol)
     if not math.isfinite(t_ob):
@@ -368,7 +369,7 @@ def reproduce(out="results/paper", *, dt=1e-5, T=20.0, formats=("png", "pdf"), f
     formats = tuple(formats)
     bad = [f for f in formats if f not in ("png", "pdf", "svg")]
     if not formats or bad:
-        raise ValueError(f"formats must be a non-empty subset of png, pdf, svg; got {','.join(formats) or 'nothing'}")
+        raise InputValueError(f"formats must be a non-empty subset of png, pdf, svg; got {','.join(formats) or 'nothing'}")
     out = Path(out)
     tmp = _prepare(out, force)
     try:

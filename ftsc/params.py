@@ -17,12 +17,14 @@ References
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from fractions import Fraction
 
-import numpy as np
+from . import _checks as C
+from ._checks import InputTypeError, InputValueError
+from . import bounds
+from .bounds import check_observer_conditions
 
 __all__ = [
     "ObserverGains",
@@ -54,93 +56,16 @@ def parse_number(text) -> float:
     try:
         return float(Fraction(s))
     except (ValueError, ZeroDivisionError):
-        raise ValueError(f"not a number: {text!r} (write e.g. 0.5, 1e-4 or 7/13)") from None
-
-
-# ---------------------------------------------------------------- checks ----
-# Vectorised: they accept scalars or arrays and report the first offending value.
-
-
-def _bad(ok, *arrays):
-    """Values of ``arrays`` at the first place where ``ok`` is False (None if all ok)."""
-    shape = np.broadcast_shapes(np.shape(ok), *(np.shape(a) for a in arrays))
-    okb = np.broadcast_to(ok, shape)
-    if okb.all():
-        return None
-    i = tuple(np.argwhere(~okb)[0])
-    return [float(np.broadcast_to(np.asarray(a, float), shape)[i]) for a in arrays]
-
-
-def _check_real(name: str, value):
-    if isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a real number, got {value!r}") from None
-    bad = _bad(np.isfinite(arr), arr)
-    if bad is not None:
-        raise ValueError(f"{name} must be finite, got {name} = {bad[0]:g}")
-    return arr
-
-
-def check_positive(name: str, value, where: str):
-    arr = _check_real(name, value)
-    bad = _bad(arr > 0, arr)
-    if bad is not None:
-        raise ValueError(f"{name} = {bad[0]:.6g} must be > 0 ({where})")
-    return arr
-
-
-def check_nonnegative(name: str, value, where: str):
-    arr = _check_real(name, value)
-    bad = _bad(arr >= 0, arr)
-    if bad is not None:
-        raise ValueError(f"{name} = {bad[0]:.6g} must be >= 0 ({where})")
-    return arr
-
-
-def check_open_interval(name: str, value, lo: float, hi: float, where: str, lo_txt=None):
-    arr = _check_real(name, value)
-    bad = _bad((arr > lo) & (arr < hi), arr)
-    if bad is not None:
-        lo_s = lo_txt or f"{lo:g}"
-        cond = f"{lo_s} < {name} < {hi:g}" if math.isfinite(hi) else f"{name} > {lo_s}"
-        raise ValueError(f"{name} = {bad[0]:.6g} must satisfy {cond} ({where})")
-    return arr
-
-
-def observer_constants(k1, k3, delta):
-    """M, m and h of (15); e is Euler's number (DESIGN.md errata 7)."""
-    k1 = np.asarray(k1, float)
-    M = np.asarray(k3, float) + delta
-    m = np.asarray(k3, float) - delta
-    h = 1.0 / k1 + np.cbrt(2.0 * math.e / (m * k1))
-    return M, m, h
-
-
-def check_observer_conditions(k1, k3, delta):
-    """Conditions (16): k3 > delta and k1 > M h.  Returns (M, m, h)."""
-    bad = _bad(np.asarray(k3) > np.asarray(delta), k3, delta)
-    if bad is not None:
-        raise ValueError(f"k3 = {bad[0]:.6g} must exceed delta = {bad[1]:.6g} (condition (16))")
-    M, m, h = observer_constants(k1, k3, delta)
-    bad = _bad(np.asarray(k1) > M * h, k1, M * h)
-    if bad is not None:
-        raise ValueError(
-            f"k1 = {bad[0]:.6g} must exceed M*h = {bad[1]:.6g} (condition (16); "
-            "M = k3 + delta, m = k3 - delta, h = 1/k1 + (2e/(m k1))^(1/3))"
-        )
-    return M, m, h
+        raise InputValueError(f"not a number: {text!r} (write e.g. 0.5, 1e-4 or 7/13)") from None
 
 
 # ------------------------------------------------------------ dataclasses ----
 
 
 def _scalar(name, value):
-    arr = _check_real(name, value)
+    arr = C.real(name, value)
     if arr.ndim != 0:
-        raise TypeError(f"{name} must be a scalar, got shape {arr.shape}")
+        raise InputTypeError(f"{name} must be a scalar, got shape {arr.shape}")
     return float(arr)
 
 
@@ -148,55 +73,65 @@ def _scalar(name, value):
 class ObserverGains:
     """Gains of the fixed-time disturbance observer (13): k1, k2, k3 > 0, lam > 1."""
 
-    k1: float = 10.0
-    k2: float = 50.0
-    k3: float = 20.0
-    lam: float = 11.0 / 9.0
+    k1: float
+    k2: float
+    k3: float
+    lam: float
 
     def __post_init__(self):
         for f in ("k1", "k2", "k3", "lam"):
             object.__setattr__(self, f, _scalar(f, getattr(self, f)))
         for f in ("k1", "k2", "k3"):
-            check_positive(f, getattr(self, f), "observer gains of (13)")
-        check_open_interval("lam", self.lam, 1.0, math.inf, "observer (13)")
+            C.positive(f, getattr(self, f), "observer gains of (13)")
+        C.open_interval("lam", self.lam, 1.0, math.inf, "observer (13)")
+
+    def __repr__(self) -> str:
+        return f"ObserverGains(k1={self.k1:.6g}, k2={self.k2:.6g}, k3={self.k3:.6g}, lam={self.lam:.6g})"
 
 
 @dataclass(frozen=True)
 class SlidingManifold:
     """Sliding manifold (24)/(29): alpha1, beta1 > 0, 1/2 < p1 < 1, 1 < g1 < 4, eps > 0."""
 
-    alpha1: float = 1.0
-    beta1: float = 0.2
-    p1: float = 7.0 / 13.0
-    g1: float = 15.0 / 9.0
-    eps: float = 1e-4
+    alpha1: float
+    beta1: float
+    p1: float
+    g1: float
+    eps: float
 
     def __post_init__(self):
         for f in ("alpha1", "beta1", "p1", "g1", "eps"):
             object.__setattr__(self, f, _scalar(f, getattr(self, f)))
-        check_positive("alpha1", self.alpha1, "manifold (24)")
-        check_positive("beta1", self.beta1, "manifold (24)")
-        check_open_interval("p1", self.p1, 0.5, 1.0, "range after (36)", lo_txt="1/2")
-        check_open_interval("g1", self.g1, 1.0, 4.0, "range after (36)")
-        check_positive("eps", self.eps, "switching radius of (29)")
+        C.positive("alpha1", self.alpha1, "manifold (24)")
+        C.positive("beta1", self.beta1, "manifold (24)")
+        C.open_interval("p1", self.p1, 0.5, 1.0, "range after (36)", lo_txt="1/2")
+        C.open_interval("g1", self.g1, 1.0, 4.0, "range after (36)")
+        C.positive("eps", self.eps, "switching radius of (29)")
+
+    def __repr__(self) -> str:
+        return (f"SlidingManifold(alpha1={self.alpha1:.6g}, beta1={self.beta1:.6g}, p1={self.p1:.6g}, "
+                f"g1={self.g1:.6g}, eps={self.eps:.6g})")
 
 
 @dataclass(frozen=True)
 class ReachingLaw:
     """Reaching law of (28): alpha2, beta2 > 0, 0 < p2 < 1 < g2."""
 
-    alpha2: float = 5.0
-    beta2: float = 0.2
-    p2: float = 7.0 / 13.0
-    g2: float = 15.0 / 9.0
+    alpha2: float
+    beta2: float
+    p2: float
+    g2: float
 
     def __post_init__(self):
         for f in ("alpha2", "beta2", "p2", "g2"):
             object.__setattr__(self, f, _scalar(f, getattr(self, f)))
-        check_positive("alpha2", self.alpha2, "reaching law (28)")
-        check_positive("beta2", self.beta2, "reaching law (28)")
-        check_open_interval("p2", self.p2, 0.0, 1.0, "after (28)")
-        check_open_interval("g2", self.g2, 1.0, math.inf, "after (28)")
+        C.positive("alpha2", self.alpha2, "reaching law (28)")
+        C.positive("beta2", self.beta2, "reaching law (28)")
+        C.open_interval("p2", self.p2, 0.0, 1.0, "after (28)")
+        C.open_interval("g2", self.g2, 1.0, math.inf, "after (28)")
+
+    def __repr__(self) -> str:
+        return f"ReachingLaw(alpha2={self.alpha2:.6g}, beta2={self.beta2:.6g}, p2={self.p2:.6g}, g2={self.g2:.6g})"
 
 
 @dataclass(frozen=True)
@@ -204,17 +139,20 @@ class DisturbanceBounds:
     """Assumption 1: sigma bounds the initial disturbance-estimate error, delta bounds ||dDelta/dt||.
 
     In the proof of Theorem 2, sigma bounds the initial error of the disturbance
-    estimate (T_ob0 <= sigma/m), not only ||Delta(0)|| (DESIGN.md errata 6).
+    estimate (T_ob0 <= sigma/m), not only ||Delta(0)|| (erratum 6 in docs/errata.md).
     """
 
-    sigma: float = TABLE2_SIGMA
-    delta: float = 0.657
+    sigma: float
+    delta: float
 
     def __post_init__(self):
         for f in ("sigma", "delta"):
             object.__setattr__(self, f, _scalar(f, getattr(self, f)))
-        check_nonnegative("sigma", self.sigma, "Assumption 1")
-        check_nonnegative("delta", self.delta, "Assumption 1")
+        C.nonnegative("sigma", self.sigma, "Assumption 1")
+        C.nonnegative("delta", self.delta, "Assumption 1")
+
+    def __repr__(self) -> str:
+        return f"DisturbanceBounds(sigma={self.sigma:.6g}, delta={self.delta:.6g})"
 
 
 #: flag / keyword names, after the paper's symbols, and the part that holds each.
@@ -234,17 +172,24 @@ class FTSCParams:
     parameters by their paper symbols, e.g. ``table2().replace(k1=12)``.
     """
 
-    observer: ObserverGains = dataclasses.field(default_factory=ObserverGains)
-    manifold: SlidingManifold = dataclasses.field(default_factory=SlidingManifold)
-    reaching: ReachingLaw = dataclasses.field(default_factory=ReachingLaw)
-    disturbance: DisturbanceBounds = dataclasses.field(default_factory=DisturbanceBounds)
+    observer: ObserverGains
+    manifold: SlidingManifold
+    reaching: ReachingLaw
+    disturbance: DisturbanceBounds
 
     def __post_init__(self):
         for f, cls in (("observer", ObserverGains), ("manifold", SlidingManifold),
                        ("reaching", ReachingLaw), ("disturbance", DisturbanceBounds)):
             if not isinstance(getattr(self, f), cls):
-                raise TypeError(f"{f} must be a {cls.__name__}, got {type(getattr(self, f)).__name__}")
+                raise InputTypeError(f"{f} must be a {cls.__name__}, got {type(getattr(self, f)).__name__}")
         check_observer_conditions(self.observer.k1, self.observer.k3, self.disturbance.delta)
+
+    def __repr__(self) -> str:
+        f = self.to_flat()
+        groups = [("observer", ("k1", "k2", "k3", "lam")), ("manifold", ("alpha1", "beta1", "p1", "g1", "eps")),
+                  ("reaching", ("alpha2", "beta2", "p2", "g2")), ("Assumption 1", ("sigma", "delta"))]
+        body = "; ".join(f"{g}: " + ", ".join(f"{k}={f[k]:.6g}" for k in ks) for g, ks in groups)
+        return f"FTSCParams({body})"
 
     # -- flat access by the paper's symbols
     def to_flat(self) -> dict:
@@ -257,7 +202,11 @@ class FTSCParams:
     def from_flat(cls, **values) -> "FTSCParams":
         unknown = set(values) - set(FLAT_NAMES)
         if unknown:
-            raise TypeError(f"unknown parameter(s): {', '.join(sorted(unknown))}; known: {', '.join(FLAT_NAMES)}")
+            raise InputTypeError(f"unknown parameter(s): {', '.join(sorted(unknown))}; known: {', '.join(FLAT_NAMES)}")
+        missing = [k for k in FLAT_NAMES if k not in values]
+        if missing:
+            raise InputTypeError(f"missing parameter(s): {', '.join(missing)} (every one of {', '.join(FLAT_NAMES)} "
+                                 "is needed; start from table2() and use .replace(...) to change some)")
         parts = {"observer": {}, "manifold": {}, "reaching": {}, "disturbance": {}}
         for name, v in values.items():
             parts[FLAT_NAMES[name]][name] = v
@@ -272,22 +221,32 @@ class FTSCParams:
         flat = self.to_flat()
         unknown = set(overrides) - set(FLAT_NAMES)
         if unknown:
-            raise TypeError(f"unknown parameter(s): {', '.join(sorted(unknown))}; known: {', '.join(FLAT_NAMES)}")
+            raise InputTypeError(f"unknown parameter(s): {', '.join(sorted(unknown))}; known: {', '.join(FLAT_NAMES)}")
         flat.update({k: v for k, v in overrides.items() if v is not None})
         return FTSCParams.from_flat(**flat)
 
     # -- bounds
     def observer_bound(self):
-        from .bounds import observer_bound
-        return observer_bound(**self._kw("observer", "disturbance"))
+        return bounds.observer_bound(**self._kw("observer", "disturbance"))
 
     def controller_bound(self):
-        from .bounds import controller_bound
-        return controller_bound(**self._kw("observer", "disturbance", "manifold", "reaching"))
+        return bounds.controller_bound(**self._kw("observer", "disturbance", "manifold", "reaching"))
 
     def classical_controller_bound(self, **kw):
-        from .bounds import classical_controller_bound
-        return classical_controller_bound(**self._kw("observer", "disturbance", "manifold", "reaching"), **kw)
+        return bounds.classical_controller_bound(**self._kw("observer", "disturbance", "manifold", "reaching"), **kw)
+
+    def check_plant(self, plant) -> None:
+        """Refuse a plant whose declared sup ||dDelta/dt|| exceeds delta (Assumption 1).
+
+        T_ob (14) and T_c (37) assume ||dDelta/dt|| <= delta; a plant that declares
+        a larger bound (``AffinePlant.delta_bound``) is not covered by them.
+        """
+        db = getattr(plant, "delta_bound", None)
+        if db is not None and db > self.disturbance.delta * (1 + 1e-12):
+            raise InputValueError(
+                f"plant {plant.name!r} declares sup||dDelta/dt|| = {db:.6g}, above delta = "
+                f"{self.disturbance.delta:.6g} of the parameters: T_ob (14) and T_c (37) assume "
+                "||dDelta/dt|| <= delta (Assumption 1); raise delta (with k3 > delta and k1 > M h, condition (16))")
 
     def _kw(self, *parts):
         flat = self.to_flat()
@@ -301,4 +260,7 @@ def table2(sigma: float = TABLE2_SIGMA) -> FTSCParams:
     given by the paper, and defaults to :data:`TABLE2_SIGMA`, the value for which
     (49) and (50) give the printed 9.3019 s and 19.2464 s.
     """
-    return FTSCParams(disturbance=DisturbanceBounds(sigma=sigma, delta=0.657))
+    return FTSCParams(observer=ObserverGains(k1=10.0, k2=50.0, k3=20.0, lam=11.0 / 9.0),
+                      manifold=SlidingManifold(alpha1=1.0, beta1=0.2, p1=7.0 / 13.0, g1=15.0 / 9.0, eps=1e-4),
+                      reaching=ReachingLaw(alpha2=5.0, beta2=0.2, p2=7.0 / 13.0, g2=15.0 / 9.0),
+                      disturbance=DisturbanceBounds(sigma=sigma, delta=0.657))

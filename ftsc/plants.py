@@ -25,9 +25,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba.core.registry import CPUDispatcher
 
-from ._jit import njit_leaf
+from . import _checks as C
+from ._callcheck import check_out_function
+from ._checks import InputTypeError, InputValueError
+from ._jit import is_compiled, njit_leaf
 
 __all__ = [
     "AffinePlant",
@@ -37,6 +39,8 @@ __all__ = [
     "table2_disturbance",
     "is_compiled",
 ]
+
+# (is_compiled lives in ftsc._jit; re-exported here for plant authors)
 
 
 # ------------------------------------------------------------ built-ins
@@ -80,15 +84,14 @@ def _sinusoid(t, p, out):
         out[i] = p[i] + (a * math.sin(p[2 * n + i] * t + p[3 * n + i]) if a != 0.0 else 0.0)
 
 
-#: built-in plant functions and their codes in the cached kernel (see ftsc._kernel)
-BUILTIN_F0 = {_diag_f0: 0.0, _linear_f0: 1.0}
-BUILTIN_G0 = {_const_G0: 0.0}
-BUILTIN_DIST = {_sinusoid: 0.0}
+#: built-in plant functions and their integer codes in the built-in loop (see ftsc._kernel)
+BUILTIN_F0 = {_diag_f0: 0, _linear_f0: 1}
+BUILTIN_G0 = {_const_G0: 0}
+BUILTIN_DIST = {_sinusoid: 0}
 
-
-def is_compiled(f) -> bool:
-    """True for a ``numba.njit`` function (runs inside the compiled simulator)."""
-    return isinstance(f, CPUDispatcher)
+#: number of parameters each built-in reads, for a plant of dimension n
+_BUILTIN_PARAMS = {_diag_f0: lambda n: 3 * n, _linear_f0: lambda n: 2 * n * n + n,
+                   _const_G0: lambda n: n * n, _sinusoid: lambda n: 4 * n}
 
 
 # ------------------------------------------------------------ disturbance
@@ -108,13 +111,12 @@ class SinusoidalDisturbance:
     phase: np.ndarray
 
     def __post_init__(self):
-        arrs = [np.atleast_1d(np.asarray(getattr(self, f), dtype=float)) for f in ("offset", "amplitude", "omega", "phase")]
+        names = ("offset", "amplitude", "omega", "phase")
+        arrs = [np.atleast_1d(C.real(f"disturbance {f}", getattr(self, f))) for f in names]
         n = max(a.shape[0] for a in arrs)
-        for name, a in zip(("offset", "amplitude", "omega", "phase"), arrs):
+        for name, a in zip(names, arrs):
             if a.ndim != 1 or a.shape[0] not in (1, n):
-                raise ValueError(f"disturbance {name} must have length 1 or {n}, got shape {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"disturbance {name} must be finite, got {a}")
+                raise InputValueError(f"disturbance {name} must have length 1 or {n}, got shape {a.shape}")
             object.__setattr__(self, name, np.broadcast_to(a, (n,)).copy())
 
     @property
@@ -150,6 +152,9 @@ def table2_disturbance() -> SinusoidalDisturbance:
 # ------------------------------------------------------------ plant
 
 
+_RETURNING_HINT = "for a function that returns its value, build the plant with AffinePlant.from_functions"
+
+
 @dataclass(frozen=True)
 class AffinePlant:
     """The second-order affine plant (7) in dimension n.
@@ -159,16 +164,31 @@ class AffinePlant:
     n : int
         Dimension of x1 (and x2, u).
     f0, G0 : callables ``f(x1, x2, t, p, out)``
-        Known drift and input matrix (numba.njit for full speed).
+        Known drift and input matrix, writing into ``out`` (shape (n,) and (n, n)).
+        Compile them with ``numba.njit(cache=True)`` for full speed and a loop
+        that is compiled once and loaded from disk in later processes.
     disturbance : callable ``d(t, p, out)``
         The unknown Delta(t) (unknown to the controller; used only by the plant).
     f0_params, G0_params, disturbance_params : float arrays passed as ``p``.
     delta_bound : float or None
-        A known bound on ||dDelta/dt|| (Assumption 1), if any.
+        delta of Assumption 1: a known bound on sup_t ||dDelta/dt||.  Monte Carlo
+        and the deadline design refuse parameters whose delta is smaller; ``None``
+        means "not declared" (nothing is checked).  ||Delta(0)|| is computed from
+        the disturbance itself.
     name : str
     G0_constant : bool
         Declare that G0 does not depend on (x1, x2, t): it is then sampled once
         per run (and a diagonal G0 is inverted once).
+
+    Raises
+    ------
+    InputValueError, InputTypeError
+        A non-callable function, a dimension that is not a positive integer, or a
+        built-in function with a parameter array of the wrong length.
+
+    References
+    ----------
+    (7) and Assumption 1 of [1].
     """
 
     n: int
@@ -183,21 +203,39 @@ class AffinePlant:
     G0_constant: bool = False
 
     def __post_init__(self):
-        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
-            raise ValueError(f"plant dimension n must be an integer >= 1, got {self.n!r}")
-        object.__setattr__(self, "n", int(self.n))
+        object.__setattr__(self, "n", C.integer("plant dimension n", self.n, lo=1))
         for nm in ("f0", "G0", "disturbance"):
             if not callable(getattr(self, nm)):
-                raise TypeError(f"plant {nm} must be callable, got {type(getattr(self, nm)).__name__}")
+                raise InputTypeError(f"plant {nm} must be callable, got {type(getattr(self, nm)).__name__}")
         for nm in ("f0_params", "G0_params", "disturbance_params"):
-            a = np.ascontiguousarray(np.atleast_1d(np.asarray(getattr(self, nm), dtype=float)))
+            a = C.real(nm, np.atleast_1d(getattr(self, nm)) if not isinstance(getattr(self, nm), (str, bytes))
+                       else getattr(self, nm))
             if a.ndim != 1:
-                raise ValueError(f"{nm} must be a 1-D float array, got shape {a.shape}")
-            object.__setattr__(self, nm, a)
+                raise InputValueError(f"{nm} must be a 1-D float array, got shape {a.shape}")
+            object.__setattr__(self, nm, np.ascontiguousarray(a))
+        for fn, nm in ((self.f0, "f0_params"), (self.G0, "G0_params"), (self.disturbance, "disturbance_params")):
+            need = _BUILTIN_PARAMS.get(fn)
+            if need is not None and getattr(self, nm).shape[0] != need(self.n):
+                raise InputValueError(f"{nm} of the built-in {fn.__name__.lstrip('_')} must have {need(self.n)} "
+                                      f"entries for n = {self.n}, got {getattr(self, nm).shape[0]}")
+        if self.delta_bound is not None:
+            object.__setattr__(self, "delta_bound", C.nonnegative_number("delta_bound", self.delta_bound))
+        if not isinstance(self.name, str):
+            raise InputTypeError(f"plant name must be a string, got {self.name!r}")
+        object.__setattr__(self, "G0_constant", C.boolean("G0_constant", self.G0_constant))
+
+    def __repr__(self) -> str:
+        def fname(f):
+            py = getattr(f, "py_func", f)
+            return getattr(py, "__qualname__", type(f).__name__) + (" [njit]" if is_compiled(f) else "")
+        db = "not declared" if self.delta_bound is None else f"{self.delta_bound:.6g}"
+        return (f"AffinePlant({self.name!r}, n={self.n}, f0={fname(self.f0)}, G0={fname(self.G0)}"
+                f"{' (constant)' if self.G0_constant else ''}, disturbance={fname(self.disturbance)}, "
+                f"sup||dDelta/dt|| {db})")
 
     @property
     def compiled(self) -> bool:
-        """True when f0, G0 and the disturbance are all Numba-compiled."""
+        """True when f0, G0 and the disturbance are all Numba-compiled (or built-in)."""
         return all(is_compiled(f) for f in (self.f0, self.G0, self.disturbance))
 
     # convenience evaluations (Python level)
@@ -216,74 +254,126 @@ class AffinePlant:
         self.disturbance(float(t), self.disturbance_params, out)
         return out
 
+    def initial_disturbance_norm(self) -> float:
+        """||Delta(0)||: with z1(0) = 0 this is the initial estimate error sigma must bound (Assumption 1)."""
+        return float(np.linalg.norm(self.eval_disturbance(0.0)))
+
+    def check(self, x1=None, x2=None, t: float = 0.0, disturbance_params=None) -> None:
+        """Call f0, G0 and the disturbance once at ``(x1, x2, t)`` and raise on the first problem.
+
+        Reports, in one line naming the function: a wrong signature, a function
+        that returns its value instead of writing ``out``, an output of the wrong
+        shape (an index outside ``out``, or entries left unwritten), a non-finite
+        output, or the exception the function raised.  Every driver calls this
+        before its loop, at the run's initial state.
+        """
+        n = self.n
+        x1 = np.linspace(0.3, 0.9, n) if x1 is None else np.ascontiguousarray(x1, float)
+        x2 = np.linspace(-0.2, 0.4, n) if x2 is None else np.ascontiguousarray(x2, float)
+        t = float(t)
+        dp = self.disturbance_params if disturbance_params is None else disturbance_params
+        check_out_function(self.f0, f"plant {self.name!r} f0", (x1.copy(), x2.copy(), t, self.f0_params, np.empty(n)),
+                           "f0(x1, x2, t, p, out)", _RETURNING_HINT)
+        check_out_function(self.G0, f"plant {self.name!r} G0",
+                           (x1.copy(), x2.copy(), t, self.G0_params, np.empty((n, n))),
+                           "G0(x1, x2, t, p, out)", _RETURNING_HINT)
+        check_out_function(self.disturbance, f"plant {self.name!r} disturbance", (t, dp, np.empty(n)),
+                           "disturbance(t, p, out)", _RETURNING_HINT)
+
     def with_disturbance(self, disturbance: SinusoidalDisturbance) -> "AffinePlant":
+        if not isinstance(disturbance, SinusoidalDisturbance):
+            raise InputTypeError(f"disturbance must be a SinusoidalDisturbance, got {type(disturbance).__name__}")
         if disturbance.n != self.n:
-            raise ValueError(f"disturbance has {disturbance.n} components, plant has n = {self.n}")
+            raise InputValueError(f"disturbance has {disturbance.n} components, plant has n = {self.n}")
         return AffinePlant(self.n, self.f0, self.G0, _sinusoid, self.f0_params, self.G0_params,
                            disturbance.params, disturbance.derivative_bound(), self.name, self.G0_constant)
 
     @classmethod
-    def from_functions(cls, n, f0, G0, disturbance=None, *, delta_bound=None, name="python plant"):
+    def from_functions(cls, n, f0, G0, disturbance=None, *, delta_bound=None, name="python plant",
+                       G0_constant=False):
         """Plant from plain Python functions in the returning form.
 
         ``f0(x1, x2, t) -> (n,)``, ``G0(x1, x2, t) -> (n, n)``, ``disturbance(t) -> (n,)``
-        (default zero).  Runs the simulator loop in Python: correct but slow.
+        (default zero).  Runs the simulator loop in Python: correct but slow
+        (about 10-50 us per step); a returned value of the wrong shape stops the
+        run with a message.
         """
+        n = C.integer("plant dimension n", n, lo=1)
+        for nm, f in (("f0", f0), ("G0", G0), ("disturbance", disturbance)):
+            if f is not None and not callable(f):
+                raise InputTypeError(f"{nm} must be callable, got {type(f).__name__}")
         if disturbance is None:
             def disturbance(t):
                 return np.zeros(n)
 
+        def _put(name, value, out):
+            val = np.asarray(value, dtype=float)
+            if val.shape != out.shape:
+                raise InputValueError(f"{name} returned shape {val.shape}, expected {out.shape}")
+            out[...] = val
+
         def f0_(x1, x2, t, p, out):
-            out[:] = f0(x1, x2, t)
+            _put("f0", f0(x1, x2, t), out)
 
         def G0_(x1, x2, t, p, out):
-            out[:, :] = G0(x1, x2, t)
+            _put("G0", G0(x1, x2, t), out)
 
         def d_(t, p, out):
-            out[:] = disturbance(t)
+            _put("disturbance", disturbance(t), out)
 
-        return cls(n, f0_, G0_, d_, delta_bound=delta_bound, name=name)
+        for wrapped, user in ((f0_, f0), (G0_, G0), (d_, disturbance)):
+            wrapped.__qualname__ = getattr(user, "__qualname__", wrapped.__qualname__)
+        return cls(n, f0_, G0_, d_, delta_bound=delta_bound, name=name, G0_constant=G0_constant)
 
 
 def linear_plant(A1, A2=None, c=None, G0=None, disturbance: SinusoidalDisturbance | None = None,
                  name="linear plant") -> AffinePlant:
-    """Plant with ``f0 = A1 x1 + A2 x2 + c`` and constant ``G0`` (compiled).
+    """Plant with ``f0 = A1 x1 + A2 x2 + c`` and constant ``G0`` (compiled, built-in).
 
     ``A1``/``A2`` may be scalars (times the identity), vectors (diagonal) or n x n
     matrices; ``G0`` defaults to the identity; the disturbance defaults to zero.
+    The dimension n is taken from the first of A1, A2, c, G0 that is not a scalar.
     """
-    A1 = np.asarray(A1, dtype=float)
+    given = {"A1": A1, "A2": A2, "c": c, "G0": G0}
+    arrs = {k: (None if v is None else C.real(k, v)) for k, v in given.items()}
     n = None
-    for a in (A1, A2, c, G0):
-        if a is not None and np.ndim(a) >= 1:
-            n = np.shape(a)[0]
+    for v in arrs.values():
+        if v is not None and v.ndim >= 1:
+            n = v.shape[0]
             break
     if n is None:
         n = disturbance.n if disturbance is not None else 1
-    def mat(a, default):
+    if n < 1:
+        raise InputValueError(f"the plant dimension taken from A1, A2, c or G0 must be >= 1, got {n}")
+
+    def mat(key, default):
+        a = arrs[key]
         if a is None:
             return default * np.eye(n)
-        a = np.asarray(a, dtype=float)
         if a.ndim == 0:
             return float(a) * np.eye(n)
         if a.ndim == 1:
             if a.shape != (n,):
-                raise ValueError(f"expected length {n}, got {a.shape}")
+                raise InputValueError(f"{key} must have length {n} (a diagonal), got shape {a.shape}")
             return np.diag(a)
         if a.shape != (n, n):
-            raise ValueError(f"expected shape ({n}, {n}), got {a.shape}")
+            raise InputValueError(f"{key} must have shape ({n}, {n}), got {a.shape}")
         return a
-    M1, M2, Gm = mat(A1, 0.0), mat(A2, 0.0), mat(G0, 1.0)
-    cv = np.zeros(n) if c is None else np.broadcast_to(np.asarray(c, float), (n,))
+    M1, M2, Gm = mat("A1", 0.0), mat("A2", 0.0), mat("G0", 1.0)
+    cv = np.zeros(n)
+    if arrs["c"] is not None:
+        if arrs["c"].shape not in ((), (n,)):
+            raise InputValueError(f"c must be a scalar or have length {n}, got shape {arrs['c'].shape}")
+        cv = np.broadcast_to(arrs["c"], (n,)).copy()
     if disturbance is None:
         disturbance = SinusoidalDisturbance(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
+    if not isinstance(disturbance, SinusoidalDisturbance):
+        raise InputTypeError(f"disturbance must be a SinusoidalDisturbance, got {type(disturbance).__name__}")
     if disturbance.n != n:
-        raise ValueError(f"disturbance has {disturbance.n} components, plant has n = {n}")
-    for nm, m in (("A1", M1), ("A2", M2), ("G0", Gm)):
-        if not np.all(np.isfinite(m)):
-            raise ValueError(f"{nm} must be finite")
-    if np.linalg.matrix_rank(Gm) < n:
-        raise ValueError(f"G0 must be invertible (G0 != 0 in (7)), got rank {np.linalg.matrix_rank(Gm)} < n = {n}")
+        raise InputValueError(f"disturbance has {disturbance.n} components, plant has n = {n}")
+    rank = np.linalg.matrix_rank(Gm)
+    if rank < n:
+        raise InputValueError(f"G0 must be invertible (G0 != 0 in (7)), got rank {rank} < n = {n}")
     if np.count_nonzero(M1 - np.diag(np.diag(M1))) == 0 and np.count_nonzero(M2 - np.diag(np.diag(M2))) == 0:
         f0, fp = _diag_f0, np.concatenate([np.diag(M1), np.diag(M2), cv])
     else:

@@ -1,20 +1,20 @@
-"""Matplotlib figures of the paper's Section 4 (Figs. 1-7), taking result objects.
+"""Matplotlib figures taking result objects: any run (:func:`plot_response`) and the paper's Figs. 1-7.
 
 Every function returns a :class:`matplotlib.figure.Figure`; nothing is shown or
-saved here.
+saved here, and the matplotlib backend is left as the user set it.
 """
 
 from __future__ import annotations
 
 import itertools
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ._checks import InputTypeError, InputValueError
 
 __all__ = [
+    "plot_response",
     "plot_states",
     "plot_abs_states",
     "plot_inputs",
@@ -39,8 +39,98 @@ def _thin(res, max_points=8000):
     return slice(None, None, k)
 
 
+_STYLES = ["-", "--", ":", "-."]
+
+
+def _results(results):
+    from .simulate import SimulationResult
+
+    if isinstance(results, SimulationResult):
+        return [results]
+    try:
+        out = list(results)
+    except TypeError:
+        out = None
+    if not out or not all(isinstance(r, SimulationResult) for r in out):
+        raise InputTypeError(f"results must be a SimulationResult or a non-empty list of them, got {results!r}")
+    return out
+
+
+def plot_response(results, labels=None, *, tol=1e-4, t_max=None):
+    """Any run, or several, of any dimension n: x1, |x1| (log) with the tolerance, u, and the observer error.
+
+    Parameters
+    ----------
+    results : SimulationResult or list of SimulationResult
+        E.g. ``simulate(...)`` or ``list(batch.kept.values())``; each run is drawn
+        with its own line style, each component in its own colour.
+    labels : list of str, optional
+        One label per run (default: the controller name and the plant).
+    tol : float
+        Settling tolerance drawn on the |x1| panel; the legend gives each
+        component's settling time at it.
+    t_max : float, optional
+        Right end of the time axis.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    runs = _results(results)
+    if labels is None:
+        labels = [f"{r.controller} ({r.meta.get('plant', 'plant')})" for r in runs]
+    if len(labels) != len(runs):
+        raise InputValueError(f"labels has {len(labels)} entries for {len(runs)} runs")
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True, constrained_layout=True)
+    (ax_x, ax_abs), (ax_u, ax_ob) = axes
+    for m, (r, lab) in enumerate(zip(runs, labels)):
+        k = _thin(r)
+        ls = _STYLES[m % len(_STYLES)]
+        st = r.settling_times(tol)
+        for i in range(r.n):
+            tag = f"{lab}: " if len(runs) > 1 else ""
+            ax_x.plot(r.t[k], r.x1[k, i], color=_c(i), ls=ls, label=f"{tag}$x_{{1,{i + 1}}}$")
+            arr = "not settled" if not np.isfinite(st[i]) else f"{st[i]:.3f} s"
+            ax_abs.semilogy(r.t[k], np.maximum(np.abs(r.x1[k, i]), 1e-16), color=_c(i), ls=ls,
+                            label=f"{tag}$|x_{{1,{i + 1}}}|$ ({arr})")
+            ax_u.plot(r.t[k], r.u[k, i], color=_c(i), ls=ls, label=f"{tag}$u_{{{i + 1}}}$")
+        if r.meta.get("observer") is None and "observer" in r.meta:
+            ax_ob.text(0.5, 0.5 - 0.08 * m, f"{lab}: ideal estimate (no observer)", transform=ax_ob.transAxes,
+                       ha="center", fontsize=8)
+        else:
+            err = np.linalg.norm(r.z1 - r.delta, axis=1)
+            ax_ob.semilogy(r.t[k], np.maximum(err[k], 1e-16), color="k", ls=ls, label=lab)
+        if not r.success:
+            for ax in axes.flat:
+                ax.axvline(r.t_fail, color="tab:red", ls=ls, lw=0.8)
+    ax_abs.axhline(tol, color="k", ls=":", lw=0.8, label=f"tol {tol:g}")
+    ax_x.set_ylabel("$x_1$")
+    ax_abs.set_ylabel("$|x_{1,i}|$ (legend: settling time)")
+    ax_u.set_ylabel("held control $u$")
+    ax_ob.set_ylabel(r"$\|z_1 - \Delta\|$ (observer error)")
+    for ax in axes[1]:
+        ax.set_xlabel("time t (s)")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3, which="both")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="best", ncol=1 + (len(runs) * runs[0].n > 6))
+    if t_max is not None:
+        ax_x.set_xlim(0, t_max)
+    title = "closed-loop response" + (f": {labels[0]}" if len(runs) == 1 else f" ({len(runs)} runs)")
+    fig.suptitle(title)
+    return fig
+
+
+def _need_pair(sync, ew, fig):
+    for r in (sync, ew):
+        _results(r)
+    if sync.n != ew.n:
+        raise InputValueError(f"{fig} compares two runs of one plant; got n = {sync.n} and n = {ew.n}")
+
+
 def plot_states(sync, ew, t_max=None):
-    """Fig. 1: x1 and x2 under both controllers (time axis up to ``t_max``)."""
+    """Fig. 1: x1 and x2 under both controllers (time axis up to ``t_max``); for one run use :func:`plot_response`."""
+    _need_pair(sync, ew, "Fig. 1")
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, constrained_layout=True)
     for row, (res, label) in enumerate(((sync, SYNC_LABEL), (ew, EW_LABEL))):
         k = _thin(res)
@@ -163,9 +253,13 @@ def plot_energy_and_ratios(sync, ew, t_ob=None, t_end=None, t_max=None):
 
 
 def plot_trajectories(sync, ew, t_ob=None):
-    """Fig. 5: 3-D trajectories of x1 under both controllers, with the straight line to the origin."""
+    """Fig. 5: 3-D trajectories of x1 under both controllers, with the straight line to the origin (n = 3)."""
     from mpl_toolkits.mplot3d import Axes3D  # noqa: F401
 
+    _need_pair(sync, ew, "Fig. 5")
+    if sync.n != 3:
+        raise InputValueError(f"Fig. 5 draws 3-D trajectories and needs n = 3, got n = {sync.n}; "
+                              "use plot_response for other dimensions")
     fig = plt.figure(figsize=(8, 7), constrained_layout=True)
     ax = fig.add_subplot(111, projection="3d")
     x0 = sync.x1[0]

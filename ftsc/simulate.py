@@ -13,20 +13,22 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _kernel as K
-from .controllers import ElementwiseController, SynchronizedController, _Controller
-from .observer import observer_gains_array
-from .params import ObserverGains, table2
-from .plants import AffinePlant, table2_plant
+from . import _checks as C
+from ._checks import FTSCWarning, InputTypeError
+from ._kernel import METHODS, Kernel, Status, status_name
+from .bounds import observer_constants
+from .controllers import Controller
+from .observer import estimator_gains
+from .params import ObserverGains
+from .plants import AffinePlant
 
-__all__ = ["simulate", "SimulationResult", "METHODS"]
+__all__ = ["simulate", "SimulationResult", "METHODS", "Status"]
 
-METHODS = {"euler": K.METHOD_EULER, "rk4": K.METHOD_RK4}
-_STATUS = {K.STATUS_SUCCESS: "success", K.STATUS_DIVERGED: "diverged", K.STATUS_SINGULAR: "singular_G0"}
 _FORMAT_VERSION = 1
 
 
@@ -42,9 +44,11 @@ class SimulationResult:
         control held over the step that starts at ``t[k]``)
     energy, path_length : (N,) running integrals of ``||u||^2`` and ``||x2||``
         (exact for the held control; rectangle rule for the path length)
-    status : ``"success"``, ``"diverged"`` or ``"singular_G0"``
+    status : :class:`ftsc.Status` (a string: ``"success"``, ``"diverged"``, ...)
     message : human-readable status
-    t_fail : time of the failure (NaN on success)
+    t_fail : time of the failure (NaN on success).  When the run stops while
+        sampling a step, that step's state is the last sample (its ``u`` and
+        ``delta`` are NaN where they were not computed).
     dt, method, save_every, controller : run settings
     meta : dict of JSON-able extras (parameters, plant name, ...)
     """
@@ -69,11 +73,15 @@ class SimulationResult:
 
     @property
     def success(self) -> bool:
-        return self.status == "success"
+        return self.status == Status.SUCCESS
 
     @property
     def n(self) -> int:
         return self.x1.shape[1]
+
+    def __repr__(self) -> str:
+        return (f"SimulationResult(status={str(self.status)!r}, controller={self.controller!r}, n={self.n}, "
+                f"{len(self.t)} samples over [0, {self.t[-1]:g}] s, dt={self.dt:g}, method={self.method!r})")
 
     # ----------------------------------------------------------- metrics
     def settling_times(self, tol: float = 1e-4) -> np.ndarray:
@@ -88,6 +96,7 @@ class SimulationResult:
         """Save to a compressed ``.npz`` (arrays plus a JSON header; lossless, no pickles)."""
         header = {k: getattr(self, k) for k in ("status", "message", "t_fail", "dt", "method",
                                                  "save_every", "controller", "meta")}
+        header["status"] = str(self.status)
         header["format_version"] = _FORMAT_VERSION
         header["t_fail"] = None if math.isnan(self.t_fail) else self.t_fail
         np.savez_compressed(path, header=np.array(json.dumps(header)), **{k: getattr(self, k) for k in self._ARRAYS})
@@ -98,96 +107,74 @@ class SimulationResult:
             header = json.loads(str(z["header"]))
             arrays = {k: z[k] for k in cls._ARRAYS}
         if header.get("format_version") != _FORMAT_VERSION:
-            raise ValueError(f"{path}: unsupported result format {header.get('format_version')!r}")
+            raise C.InputValueError(f"{path}: unsupported result format {header.get('format_version')!r}")
         header.pop("format_version")
         header["t_fail"] = float("nan") if header["t_fail"] is None else header["t_fail"]
+        header["status"] = Status(header["status"])
         return cls(**arrays, **header)
 
 
-def _check_positive_number(name, v):
-    if isinstance(v, bool):
-        raise TypeError(f"{name} must be a number, got {v!r}")
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a number, got {v!r}") from None
-    if not math.isfinite(f) or f <= 0:
-        raise ValueError(f"{name} must be finite and > 0, got {name} = {v!r}")
-    return f
-
-
-def _check_vec(name, v, n):
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be an array of numbers, got {v!r}") from None
-    if a.shape != (n,):
-        raise ValueError(f"{name} must have shape ({n},) for a plant with n = {n}, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a}")
-    return a
-
-
-def _resolve(plant, controller, observer):
-    if plant is None:
-        plant = table2_plant()
+def resolve_loop(plant, controller, observer):
+    """Check the three parts of a closed loop; returns (plant, controller, observer gains or None)."""
     if not isinstance(plant, AffinePlant):
-        raise TypeError(f"plant must be an AffinePlant, got {type(plant).__name__}")
-    if controller is None or isinstance(controller, str):
-        name = controller or "sync"
-        kinds = {"sync": SynchronizedController, "elementwise": ElementwiseController}
-        if name not in kinds:
-            raise ValueError(f"controller must be one of {sorted(kinds)}, got {name!r}")
-        controller = kinds[name].from_params(table2())
-    if not isinstance(controller, _Controller):
-        raise TypeError(f"controller must be a controller object or 'sync'/'elementwise', got {type(controller).__name__}")
-    if observer is None:
-        observer = table2().observer
-    if observer is not False and not isinstance(observer, ObserverGains):
-        raise TypeError(f"observer must be ObserverGains, False (ideal estimate) or None, got {type(observer).__name__}")
-    return plant, controller, observer
+        raise InputTypeError(f"plant must be an AffinePlant (e.g. ftsc.table2_plant()), got {plant!r}")
+    if not isinstance(controller, Controller):
+        hint = " (e.g. ftsc.table2_controller('sync'))" if controller is None or isinstance(controller, str) else ""
+        raise InputTypeError(f"controller must be an ftsc.Controller{hint}, got {controller!r}")
+    return plant, controller, estimator_gains(observer)
 
 
-def _check_horizon(T, dt, method):
-    """Validate T, dt and method; returns (T, dt, number of steps)."""
-    T = _check_positive_number("T", T)
-    dt = _check_positive_number("dt", dt)
-    if dt > T:
-        raise ValueError(f"dt = {dt!r} must not exceed T = {T!r}")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
-    return T, dt, _steps(T, dt)
+def check_observer_for_plant(observer, plant) -> str | None:
+    """A warning text if the observer gains miss condition (16) for the plant's declared sup ||dDelta/dt||."""
+    if not isinstance(observer, ObserverGains) or plant.delta_bound is None:
+        return None
+    d = plant.delta_bound
+    M, m, h = observer_constants(observer.k1, observer.k3, d)
+    if not observer.k3 > d:
+        return (f"observer k3 = {observer.k3:.6g} does not exceed the plant's sup||dDelta/dt|| = {d:.6g}: "
+                "condition (16) fails, so Theorem 2 (T_ob) and Theorem 3 (T_c) do not cover this run")
+    if not observer.k1 > float(M * h):
+        return (f"observer k1 = {observer.k1:.6g} does not exceed M*h = {float(M * h):.6g} for the plant's "
+                f"sup||dDelta/dt|| = {d:.6g}: condition (16) fails, so T_ob and T_c do not cover this run")
+    return None
 
 
-def _steps(T, dt):
-    N = T / dt
-    Nr = round(N)
-    if abs(N - Nr) > 1e-9 * max(1.0, N):
-        raise ValueError(f"T = {T!r} must be an integer multiple of dt = {dt!r} (T/dt = {N!r})")
-    return int(Nr)
+def n_saved(N: int, save_every: int) -> int:
+    """Number of samples :func:`save_indices` keeps (without making them)."""
+    return N // save_every + 1 + (1 if N % save_every else 0)
 
 
-def simulate(plant: AffinePlant | None = None, controller=None, observer=None, x1_0=None, x2_0=None, *,
+def save_indices(N: int, save_every: int) -> np.ndarray:
+    """Step indices kept: every ``save_every``-th step and the last one."""
+    save_k = np.arange(0, N + 1, save_every, dtype=np.int64)
+    if save_k[-1] != N:
+        save_k = np.append(save_k, N)
+    return save_k
+
+
+def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *,
              T: float, dt: float, z0_0=None, z1_0=None, method: str = "euler",
              save_every: int = 1) -> SimulationResult:
     """Simulate the closed loop of plant (7), observer (13) and a controller.
 
     Parameters
     ----------
-    plant : AffinePlant, optional
-        Default: the Table 2 plant.
-    controller : SynchronizedController, ElementwiseController, ZeroInput, 'sync' or 'elementwise'
-        Default ``'sync'`` with Table 2 gains.
-    observer : ObserverGains or False, optional
-        Observer gains (default Table 2).  ``False`` feeds the controller the true
-        disturbance (an ideal estimate); z0 and z1 are then integrated with zero
-        gains and play no part in the loop.
+    plant : AffinePlant
+        The plant (7), e.g. ``ftsc.table2_plant()`` or your own.
+    controller : Controller
+        ``SynchronizedController``, ``ElementwiseController``, ``ZeroInput`` or
+        any :class:`ftsc.Controller` with a law of your own.
+    observer : ObserverGains or IdealEstimate
+        Gains of observer (13), or ``IdealEstimate()`` to feed the controller the
+        true disturbance (z0, z1 are then integrated with zero gains and play no
+        part in the loop).
     x1_0, x2_0 : array_like, shape (n,)
         Initial state.
     T, dt : float
         Horizon and fixed step (T must be a multiple of dt).
     z0_0, z1_0 : array_like, optional
-        Observer initial state; default ``z0(0) = x2(0)``, ``z1(0) = 0``.
+        Observer initial state; by default ``z0(0) = x2(0)`` (the measured
+        velocity) and ``z1(0) = 0`` (no disturbance known).
     method : {'euler', 'rk4'}
         Integrator for plant and observer with the control held over the step.
     save_every : int
@@ -196,54 +183,66 @@ def simulate(plant: AffinePlant | None = None, controller=None, observer=None, x
     Returns
     -------
     SimulationResult
-        ``status`` is ``"diverged"`` (non-finite state or input) or
-        ``"singular_G0"`` with ``t_fail`` and a message when the run stops early.
+        ``status`` other than ``"success"`` (diverged, singular or non-finite G0,
+        a plant function or the law raised, interrupted by Ctrl-C) comes with
+        ``t_fail`` and a message; everything computed until then is kept.
+
+    Raises
+    ------
+    InputValueError, InputTypeError
+        Bad input, including a plant function or law that fails its check at the
+        initial state (wrong signature, output shape or non-finite output).
+
+    Warns
+    -----
+    FTSCWarning
+        The observer gains miss condition (16) for the plant's declared
+        sup ||dDelta/dt|| (the bounds then do not cover the run).
 
     References
     ----------
     (7), (13), (28), (44) of [1].
     """
-    plant, controller, observer = _resolve(plant, controller, observer)
+    plant, controller, gains = resolve_loop(plant, controller, observer)
     n = plant.n
-    if x1_0 is None or x2_0 is None:
-        raise TypeError("simulate() needs x1_0 and x2_0")
-    x1_0 = _check_vec("x1_0", x1_0, n)
-    x2_0 = _check_vec("x2_0", x2_0, n)
-    z0_0 = x2_0.copy() if z0_0 is None else _check_vec("z0_0", z0_0, n)
-    z1_0 = np.zeros(n) if z1_0 is None else _check_vec("z1_0", z1_0, n)
-    T, dt, N = _check_horizon(T, dt, method)
-    if isinstance(save_every, bool) or not isinstance(save_every, (int, np.integer)) or save_every < 1:
-        raise ValueError(f"save_every must be an integer >= 1, got {save_every!r}")
-    save_k = np.arange(0, N + 1, save_every, dtype=np.int64)
-    if save_k[-1] != N:
-        save_k = np.append(save_k, N)
-    ns = save_k.shape[0]
-    T_out = np.empty(ns)
-    Y_out = np.empty((ns, 4, n))
-    U_out = np.empty((ns, n))
-    D_out = np.empty((ns, n))
-    E_out = np.empty(ns)
-    L_out = np.empty(ns)
+    dims = f" for plant {plant.name!r} with n = {n}"
+    x1_0 = C.vector("x1_0", x1_0, n, dims)
+    x2_0 = C.vector("x2_0", x2_0, n, dims)
+    z0_0 = x2_0.copy() if z0_0 is None else C.vector("z0_0", z0_0, n, dims)
+    z1_0 = np.zeros(n) if z1_0 is None else C.vector("z1_0", z1_0, n, dims)
+    T, dt, N = C.horizon(T, dt)
+    C.choice("method", method, tuple(METHODS))
+    save_every = C.save_every(save_every)
+    ns = n_saved(N, save_every)
+    C.check_memory(8.0 * (ns + 1) * (6 * n + 4), f"keeping {ns:,} samples of n = {n}", "raise save_every or shorten T")
+    save_k = save_indices(N, save_every)
+    plant.check(x1_0, x2_0, 0.0)
+    zhat = z1_0 if gains is not None else plant.eval_disturbance(0.0)
+    controller.check(x1_0, x2_0, zhat, plant.eval_f0(x1_0, x2_0, 0.0))
+    msg = check_observer_for_plant(observer, plant)
+    if msg:
+        warnings.warn(msg, FTSCWarning, stacklevel=2)
+    kernel = Kernel(plant, controller, gains, method)
     y0 = np.stack([x1_0, x2_0, z0_0, z1_0])
-    use_obs = observer is not False
-    og = observer_gains_array(observer) if use_obs else np.array([0.0, 0.0, 0.0, 2.0])
-    run, f0p, g0p, dp, code = K.kernel_for(plant, controller.law)
-    cp = controller.cp if code is None else np.concatenate([controller.cp, [code]])
-    status, kfail, nsaved = run(f0p, g0p, dp, cp, og, use_obs, bool(plant.G0_constant), y0, dt, N, METHODS[method],
-                                save_k, T_out, Y_out, U_out, D_out, E_out, L_out,
-                                np.full(n, np.inf), np.inf, np.empty(n + 1, np.int64), np.empty(2))
-    status = int(status)
-    t_fail = float("nan") if status == K.STATUS_SUCCESS else float(kfail) * dt
-    msg = {K.STATUS_SUCCESS: f"reached T = {T:g} s in {N} steps of dt = {dt:g} s",
-           K.STATUS_DIVERGED: f"stopped: non-finite state or input at t = {t_fail:.6g} s (step {kfail})",
-           K.STATUS_SINGULAR: f"stopped: G0 is singular at t = {t_fail:.6g} s (step {kfail}); (7) needs G0 invertible"}[status]
-    Y = Y_out[:nsaved]
+    raw = kernel.run(y0, dt=dt, nsteps=N, save_k=save_k, tol=np.full(n, np.inf), obs_tol=np.inf)
+    code = int(raw.status[0])
+    nsaved = int(raw.saved[0])
+    st = status_name(code)
+    t_fail = float("nan") if st is Status.SUCCESS else float(raw.kfail[0]) * dt
+    if st is Status.SUCCESS:
+        msg = f"reached T = {T:g} s in {N} steps of dt = {dt:g} s"
+    else:
+        ylast = raw.out.Y[nsaved - 1] if nsaved else y0
+        msg = kernel.failure_message(code, raw.where[0], raw.kfail[0], dt, ylast)
+    o = raw.out
+    Y = o.Y[:nsaved]
     return SimulationResult(
-        t=T_out[:nsaved].copy(), x1=Y[:, 0].copy(), x2=Y[:, 1].copy(), z0=Y[:, 2].copy(),
-        z1=Y[:, 3].copy(), u=U_out[:nsaved].copy(), delta=D_out[:nsaved].copy(),
-        energy=E_out[:nsaved].copy(), path_length=L_out[:nsaved].copy(), status=_STATUS[status], message=msg,
-        t_fail=t_fail, dt=dt, method=method, save_every=int(save_every), controller=controller.name,
-        meta={"plant": plant.name, "n": n, "T": T, "observer": (None if not use_obs else
+        t=o.T[:nsaved].copy(), x1=Y[:, 0].copy(), x2=Y[:, 1].copy(), z0=Y[:, 2].copy(),
+        z1=Y[:, 3].copy(), u=o.U[:nsaved].copy(), delta=o.D[:nsaved].copy(),
+        energy=o.E[:nsaved].copy(), path_length=o.L[:nsaved].copy(), status=st, message=msg,
+        t_fail=t_fail, dt=dt, method=method, save_every=save_every, controller=controller.name,
+        meta={"plant": plant.name, "n": n, "T": T, "observer": (None if gains is None else
               {"k1": observer.k1, "k2": observer.k2, "k3": observer.k3, "lam": observer.lam}),
               "controller_constants": controller.cp.tolist()},
     )
+

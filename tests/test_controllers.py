@@ -1,5 +1,7 @@
 """Switching manifolds (29)-(30), (45)-(46) and the laws (28), (41)-(43), (44)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -22,8 +24,8 @@ SYNC = SynchronizedController.from_params(P)
 EW = ElementwiseController.from_params(P)
 EPS = P.manifold.eps
 # a manifold with a large eps so both branches are reachable at moderate scale
-BIG = SynchronizedController(SlidingManifold(eps=0.5), P.reaching)
-BIG_EW = ElementwiseController(SlidingManifold(eps=0.5), P.reaching)
+BIG = SynchronizedController(dataclasses.replace(P.manifold, eps=0.5), P.reaching)
+BIG_EW = ElementwiseController(dataclasses.replace(P.manifold, eps=0.5), P.reaching)
 
 
 def _fd(fun, x1, x2, h):
@@ -161,7 +163,7 @@ def test_eq28_reaching_law_direction():
 def test_control_solves_G0():
     x1 = np.array([1.0, 2.0])
     G0 = np.array([[2.0, 0.3], [0.1, 1.5]])
-    c = SynchronizedController()
+    c = SYNC
     u = c.control(x1, np.zeros(2), np.zeros(2), np.zeros(2), G0)
     np.testing.assert_allclose(G0 @ u, -c.v(x1, np.zeros(2), np.zeros(2), np.zeros(2)))
 

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from ftsc import gamma, table2
+from ftsc import gamma, table2, table2_plant
 from ftsc.cli import main
 from ftsc.design import design_for_deadline
 from ftsc.montecarlo import run_montecarlo
@@ -33,7 +33,7 @@ def test_lemma1_time_scaling_used_for_the_controller_stages():
 
 def test_theorem3_designed_gains_meet_the_deadline_in_simulation():
     d = design_for_deadline(table2(), 3.0)
-    s = run_montecarlo(12, 100.0, params=d.params, T=4.0, dt=1e-4, progress=None).summary()
+    s = run_montecarlo(table2_plant(), "sync", d.params, 12, 100.0, T=4.0, dt=1e-4, progress=None).summary()
     assert s["violations"] == 0 and s["diverged"] == 0 and s["max_settling_time"] < 3.0
 
 

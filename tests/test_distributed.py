@@ -12,10 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ftsc import table2, table2_plant
 from ftsc.checkpoint import ManifestMismatch
-from ftsc.montecarlo import run_montecarlo
+from ftsc.montecarlo import run_montecarlo as _run_montecarlo
 
-RUN = dict(n=24, radius=30.0, T=6.0, dt=2e-4, seed=11, chunk=4, progress=None)
+RUN = dict(n=24, radius=30.0, T=6.0, dt=2e-4, seed=11, chunk=4, bound=6.0, progress=None)
+
+
+def run_montecarlo(**kw):
+    return _run_montecarlo(table2_plant(), "sync", table2(), **kw)
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +29,7 @@ def reference():
 
 
 def _same(a, b):
-    for f in ("x1_0", "x2_0", "z1_0", "settling_times", "observer_settling_time", "energy", "status"):
+    for f in ("x1_0", "x2_0", "z0_0", "z1_0", "settling_times", "observer_settling_time", "energy", "status"):
         np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
 
 
@@ -65,8 +70,9 @@ def test_mismatched_manifest_is_refused(tmp_path):
 
 def test_cli_mismatch_exit_2(tmp_path):
     base = [sys.executable, "-m", "ftsc.cli", "montecarlo", "--n", "4", "--radius", "5", "--T", "2",
-            "--dt", "1e-3", "--chunk", "2", "--out", str(tmp_path)]
-    assert subprocess.run(base, capture_output=True).returncode == 0
+            "--dt", "1e-3", "--bound", "2", "--chunk", "2", "--out", str(tmp_path)]
+    # R = 5 does not settle within the 2 s "bound": exit 3 says the bound failed (the folder is written)
+    assert subprocess.run(base, capture_output=True).returncode == 3
     r = subprocess.run(base[:-2] + ["--seed", "3", "--out", str(tmp_path)], capture_output=True, text=True)
     assert r.returncode == 2 and "different run" in r.stderr and "Traceback" not in r.stderr
 
@@ -75,7 +81,7 @@ def test_cli_mismatch_exit_2(tmp_path):
 def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
     ref_dir = tmp_path / "ref"
     out = tmp_path / "run"
-    args = ["montecarlo", "--n", "90", "--radius", "30", "--T", "6", "--dt", "1e-4", "--seed", "4",
+    args = ["montecarlo", "--n", "90", "--radius", "30", "--T", "6", "--dt", "1e-4", "--bound", "6", "--seed", "4",
             "--chunk", "3", "--json"]
     ref = subprocess.run([sys.executable, "-m", "ftsc.cli", *args, "--out", str(ref_dir)],
                          capture_output=True, text=True, check=True)
@@ -153,7 +159,7 @@ def test_dask_cluster_gives_identical_results(dask_cluster, reference, tmp_path)
 
 def test_cli_with_scheduler_flag(dask_cluster, tmp_path):
     args = [sys.executable, "-m", "ftsc.cli", "montecarlo", "--n", "8", "--radius", "10", "--T", "5",
-            "--dt", "2e-4", "--chunk", "4", "--json"]
+            "--dt", "2e-4", "--bound", "5", "--chunk", "4", "--json"]
     a = json.loads(subprocess.run(args, capture_output=True, text=True, check=True).stdout)
     b = json.loads(subprocess.run(args + ["--scheduler", dask_cluster], capture_output=True, text=True,
                                   check=True).stdout)

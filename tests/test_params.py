@@ -1,8 +1,10 @@
 """Validation of every condition the paper states (Table 2, (13), (16), (24), (28), (36))."""
 
+import dataclasses
+
 import pytest
 
-from ftsc import FTSCParams, ObserverGains, table2
+from ftsc import FTSCParams, InputTypeError, ObserverGains, table2
 
 
 @pytest.mark.parametrize("override,pattern", [
@@ -43,16 +45,34 @@ def test_table2_preset_values():
 
 
 def test_non_numbers_are_type_errors():
-    with pytest.raises(TypeError, match="k1 must be a real number"):
-        ObserverGains(k1="ten")
-    with pytest.raises(TypeError, match="k1 must be a real number"):
-        ObserverGains(k1=True)
-    with pytest.raises(TypeError, match="unknown parameter"):
+    with pytest.raises(InputTypeError, match="k1 must be a real number"):
+        ObserverGains(k1="ten", k2=50, k3=20, lam=1.2)
+    with pytest.raises(InputTypeError, match="k1 must be a real number"):
+        ObserverGains(k1=True, k2=50, k3=20, lam=1.2)
+    with pytest.raises(InputTypeError, match="k1 must be a real number, got a complex"):
+        ObserverGains(k1=10 + 1j, k2=50, k3=20, lam=1.2)
+    with pytest.raises(InputTypeError, match="unknown parameter"):
         table2().replace(kk=1)
-    with pytest.raises(TypeError, match="observer must be a ObserverGains"):
-        FTSCParams(observer=1)
+    p = table2()
+    with pytest.raises(InputTypeError, match="observer must be a ObserverGains"):
+        FTSCParams(observer=1, manifold=p.manifold, reaching=p.reaching, disturbance=p.disturbance)
+
+
+def test_no_silent_defaults_parameters_need_every_value():
+    # the Table 2 preset comes from table2() only; a partial set is refused with the names missing
+    with pytest.raises(TypeError):
+        ObserverGains(k1=10.0)
+    with pytest.raises(InputTypeError, match="missing parameter.*k2, k3, lam"):
+        FTSCParams.from_flat(**{k: v for k, v in table2().to_flat().items() if k not in ("k2", "k3", "lam")})
 
 
 def test_frozen():
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         table2().observer.k1 = 3.0
+
+
+def test_readable_reprs():
+    p = table2()
+    assert repr(p.observer) == "ObserverGains(k1=10, k2=50, k3=20, lam=1.22222)"
+    assert "manifold: alpha1=1, beta1=0.2, p1=0.538462" in repr(p)
+    assert "sigma=0.6486, delta=0.657" in repr(p)
