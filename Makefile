@@ -11,11 +11,11 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 
-$(STAMP): pyproject.toml | $(PY)
+$(STAMP): pyproject.toml ftsc/_version.py | $(PY)
 	$(PY) -m pip install -q -e .
 	touch $@
 
-$(TSTAMP): pyproject.toml | $(PY)
+$(TSTAMP): pyproject.toml ftsc/_version.py | $(PY)
 	$(PY) -m pip install -q -e '.[test]'
 	touch $(STAMP) $@
 

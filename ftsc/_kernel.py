@@ -37,7 +37,7 @@ import numba
 import numpy as np
 from numba.core import event as _event
 
-from ._jit import is_compiled, njit, njit_leaf, prange
+from ._jit import is_compiled, njit, njit_leaf
 from .observer import _observer_component
 
 __all__ = ["Kernel", "Status", "METHODS", "is_compiled"]
@@ -226,7 +226,7 @@ def _save(j, t, Y, u, d, energy, length, T_out, Y_out, U_out, D_out, E_out, L_ou
 # ------------------------------------------------------------ the template
 
 # Bound per variant by _clone; None in the plain source.
-F0 = G0F = DIST = LAW = LOOP = RUN = None
+F0 = G0F = DIST = LAW = LOOP = None
 
 
 def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_above,
@@ -296,7 +296,7 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
             gdiag = g0_const and _diagonal_inverse(G, ginv)
         stage = 2
         try:
-            DIST(cdist, t, dp, d)
+            DIST(cdist, x1, x2, t, dp, d)
         except Exception:  # noqa: BLE001
             failed = True
         if failed:
@@ -371,7 +371,7 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
                     where = W_G0
             if not failed:
                 try:
-                    DIST(cdist, t + h, dp, d)
+                    DIST(cdist, yt1, yt2, t + h, dp, d)
                 except Exception:  # noqa: BLE001
                     failed = True
                     where = W_DIST
@@ -414,35 +414,39 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
     fc[FC_LENGTH] = length
 
 
-def _run_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_above,
-                save_k, T_out, Y_out, U_out, D_out, E_out, L_out):
-    """One trajectory segment: make the work arrays (the loop itself allocates nothing) and run it."""
-    n = Y.shape[1]
-    LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_above,
-         save_k, T_out, Y_out, U_out, D_out, E_out, L_out,
-         np.empty(n), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((4, 4, n)),
-         np.empty((4, n)))
+def _many_source(f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, slot,
+                 save_k, Tk, Yk, Uk, Dk, Ek, Lk, b0, b1):
+    """Advance trajectories b0 .. b1-1 by one segment (compiled ``nogil``: threads run blocks in parallel).
 
-
-def _batch_source(f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, slot,
-                  save_k, Tk, Yk, Uk, Dk, Ek, Lk):
-    """Run one segment of every unfinished trajectory b (in parallel); ``slot[b] >= 0`` keeps its states."""
-    B = Y.shape[0]
+    ``slot[b] >= 0`` keeps trajectory b's samples in row ``slot[b]`` of the save
+    arrays.  The work arrays are made here, per trajectory, so the loop itself
+    allocates nothing.  One dispatcher serves ``simulate`` (one trajectory) and
+    ``simulate_batch`` (blocks of trajectories on threads): one compile for both.
+    """
     n = Y.shape[2]
     no_k = np.empty(0, np.int64)
-    for b in prange(B):
+    fv = np.empty(n)
+    LU = np.empty((n, n))
+    d = np.empty(n)
+    v = np.empty(n)
+    u = np.empty(n)
+    K = np.empty((4, 4, n))
+    Yt = np.empty((4, n))
+    e0 = np.empty(0)
+    e1 = np.empty((0, n))
+    e3 = np.empty((0, 4, n))
+    for b in range(b0, b1):
         if IC[b, IC_STATUS] != ST_SUCCESS or IC[b, IC_K] >= ip[IP_K1]:
             continue
         dp = DP[b] if DP.shape[0] > 1 else DP[0]
         cp = CP[b] if CP.shape[0] > 1 else CP[0]
         m = slot[b]
         if m >= 0:
-            RUN(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b],
-                save_k, Tk[m], Yk[m], Uk[m], Dk[m], Ek[m], Lk[m])
+            LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b],
+                 save_k, Tk[m], Yk[m], Uk[m], Dk[m], Ek[m], Lk[m], fv, LU, d, v, u, K, Yt)
         else:
-            RUN(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b],
-                no_k, np.empty(0), np.empty((0, 4, n)), np.empty((0, n)), np.empty((0, n)),
-                np.empty(0), np.empty(0))
+            LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b],
+                 no_k, e0, e3, e1, e1, e0, e0, fv, LU, d, v, u, K, Yt)
 
 
 def _clone(fn, tag=None, **bind):
@@ -467,6 +471,7 @@ def _clone(fn, tag=None, **bind):
 from .controllers import BUILTIN_LAWS, _ew_law, _sync_law, _zero_law  # noqa: E402
 from .plants import (  # noqa: E402
     BUILTIN_DIST,
+    disturbance_takes_state,
     BUILTIN_F0,
     BUILTIN_G0,
     _const_G0,
@@ -490,7 +495,7 @@ def _builtin_G0(code, x1, x2, t, p, out):
 
 
 @njit_leaf(inline="always")
-def _builtin_dist(code, t, p, out):
+def _builtin_dist(code, x1, x2, t, p, out):
     _sinusoid(t, p, out)
 
 
@@ -512,8 +517,12 @@ def _user_f0_source(code, x1, x2, t, p, out):
     USER(x1, x2, t, p, out)
 
 
-def _user_dist_source(code, t, p, out):
+def _user_dist_source(code, x1, x2, t, p, out):
     USER(t, p, out)
+
+
+def _user_state_dist_source(code, x1, x2, t, p, out):
+    USER(x1, x2, t, p, out)
 
 
 def _user_law_source(code, x1, x2, zhat, f0v, cp, v):
@@ -530,8 +539,7 @@ _SLOTS = (  # (name in the template, built-in table, built-in dispatcher, adapte
 #: the built-in loop, compiled without NRT reference counting (it allocates nothing; see ftsc._jit)
 loop_builtin = njit_leaf(_clone(_loop_source, "builtin", F0=_builtin_f0, G0F=_builtin_G0, DIST=_builtin_dist,
                                 LAW=_builtin_law))
-run_builtin = njit(_clone(_run_source, "builtin", LOOP=loop_builtin))
-batch_builtin = njit(parallel=True)(_clone(_batch_source, "builtin", RUN=run_builtin))
+many_builtin = njit(nogil=True)(_clone(_many_source, "builtin", LOOP=loop_builtin))
 
 
 # ------------------------------------------------------- cache identities
@@ -580,19 +588,18 @@ def _function_identity(fn) -> str | None:
 
 
 class _Variant:
-    """One binding of the loop template: the run (one trajectory) and batch dispatchers."""
+    """One binding of the loop template: the dispatcher that advances a block of trajectories."""
 
-    def __init__(self, kind, run, batch, label, cache_note=None):
+    def __init__(self, kind, many, label, cache_note=None):
         self.kind = kind            # "builtin", "compiled" or "python"
-        self.run = run
-        self.batch = batch
+        self.many = many
         self.label = label
         self.cache_note = cache_note  # why this binding is not cached, if it is not
         self.announced = set()
 
 
 _VARIANTS: dict = {}
-_BUILTIN = _Variant("builtin", run_builtin, batch_builtin, "the built-in plants and laws")
+_BUILTIN = _Variant("builtin", many_builtin, "the built-in plants and laws")
 
 
 def _variant_for(fns, label) -> _Variant:
@@ -611,13 +618,13 @@ def _variant_for(fns, label) -> _Variant:
             bind[name] = builtin
             ids.append("builtin")
         else:
+            if name == "DIST" and disturbance_takes_state(fn):
+                adapter = _user_state_dist_source
             src = _clone(adapter, USER=fn)
             bind[name] = numba.njit(inline="always")(src) if compiled else src
             ids.append(_function_identity(fn) if compiled else "python")
     if not compiled:
-        loop = _clone(_loop_source, **bind)
-        run = _clone(_run_source, LOOP=loop)
-        var = _Variant("python", run, _clone(_batch_source, RUN=run, prange=range), label)
+        var = _Variant("python", _clone(_many_source, LOOP=_clone(_loop_source, **bind)), label)
     else:
         cache = all(i is not None for i in ids)
         note = None if cache else ("a bound function has no source file or a closure over values that "
@@ -625,9 +632,7 @@ def _variant_for(fns, label) -> _Variant:
         tag = hashlib.sha256("|".join(i or "" for i in ids).encode()).hexdigest()[:16] if cache else None
         jit = dict(cache=cache, error_model="numpy")  # user functions may allocate: NRT stays on
         loop = numba.njit(**jit)(_clone(_loop_source, tag, **bind))
-        run = numba.njit(**jit)(_clone(_run_source, tag, LOOP=loop))
-        batch = numba.njit(parallel=True, **jit)(_clone(_batch_source, tag, RUN=run))
-        var = _Variant("compiled", run, batch, label, note)
+        var = _Variant("compiled", numba.njit(nogil=True, **jit)(_clone(_many_source, tag, LOOP=loop)), label, note)
     _VARIANTS[key] = var
     return var
 
@@ -642,29 +647,32 @@ def _label(plant, controller) -> str:
 
 
 class _CompileNotice(_event.Listener):
-    """Prints one line when Numba starts compiling one of a variant's dispatchers (not on a cache load)."""
+    """Prints one line when Numba starts compiling a variant's dispatcher (not on a load from the cache)."""
 
-    def __init__(self, variant, what, stream):
-        self.variant, self.what, self.stream = variant, what, stream
+    def __init__(self, variant, stream):
+        self.variant, self.stream = variant, stream
 
     def on_start(self, event):
         disp = event.data["dispatcher"]
-        key = (self.what, id(disp))
-        if disp is not getattr(self.variant, self.what) or key in self.variant.announced:
+        if disp is not self.variant.many or self.variant.announced:
             return
-        self.variant.announced.add(key)
+        self.variant.announced.add(id(disp))
         if self.stream is None:
             return
-        part = "batch simulator" if self.what == "batch" else "simulator loop"
         if self.variant.cache_note:
             tail = f"-- in every process: {self.variant.cache_note}"
         else:
             tail = f"-- once; later runs load it from {numba.config.CACHE_DIR or 'the Numba cache'}"
-        self.stream.write(f"ftsc: compiling the {part} for {self.variant.label} {tail}\n")
+        self.stream.write(f"ftsc: compiling the simulator loop for {self.variant.label} (about 10-20 s) {tail}\n")
         self.stream.flush()
 
     def on_end(self, event):
         pass
+
+
+def default_threads() -> int:
+    """Threads for a batch: ``NUMBA_NUM_THREADS`` if set, else the number of cores."""
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))
 
 
 # -------------------------------------------------------------- the object
@@ -718,34 +726,70 @@ class Kernel:
         fp[FP_OBS_TOL] = obs_tol
         return ip, fp
 
-    def _state(self, Y0):
+    @staticmethod
+    def _state(Y0):
         B, _, n = Y0.shape
-        st = types.SimpleNamespace(
+        return types.SimpleNamespace(
             Y=np.ascontiguousarray(Y0, float).copy(), G=np.zeros((B, n, n)), ginv=np.zeros((B, n)),
             IC=np.zeros((B, IC_LEN), np.int64), FC=np.zeros((B, FC_LEN)), LAST=np.full((B, n + 1), -1, np.int64))
-        return st
 
     # ------------------------------------------------------------ running
-    def _segments(self, call, what, st, ip, nsteps, batch_size):
-        """Run ``call()`` over segments of about :attr:`segment_seconds` until every trajectory is done.
+    def _go(self, Y0, DP, CP, dt, nsteps, tol, obs_tol, slot, save_k, out, threads):
+        """Run every trajectory of ``Y0`` to the end, segment by segment, on ``threads`` threads.
 
-        Ctrl-C ends the run at a segment boundary: unfinished trajectories get
-        status ``interrupted`` and keep what they computed.
+        Each segment advances all unfinished trajectories by about
+        :attr:`segment_seconds` of wall time, so Ctrl-C ends the run at the next
+        segment boundary: unfinished trajectories get status ``interrupted`` and
+        keep what they computed.  Splitting into segments and blocks does not
+        change a bit of any trajectory.
         """
-        total = nsteps + 1
+        st = self._state(Y0)
+        B = Y0.shape[0]
+        ip, fp = self._options(dt, nsteps, obs_tol)
+        plant, many = self.plant, self.variant.many
+        tolv = np.ascontiguousarray(tol, float)
         python = self.kind == "python"
-        seg = 64 if python else min(total, 4096 // batch_size + 64)
+        threads = 1 if python else max(1, min(threads, B))
+        nblocks = 1 if threads == 1 else min(B, 4 * threads)
+        edges = np.linspace(0, B, nblocks + 1).astype(int)
+        args = (plant.f0_params, plant.G0_params, DP, CP, self.og, ip, fp, tolv, st.Y, st.G, st.ginv,
+                st.IC, st.FC, st.LAST, slot, save_k, out.T, out.Y, out.U, out.D, out.E, out.L)
+
+        def block(i):
+            many(*args, edges[i], edges[i + 1])
+
+        total = nsteps + 1
+        seg = 16 if python else min(total, 4096 // B + 64)
         k_done = 0
-        notice = _CompileNotice(self.variant, what, self.notify)
+        pool = None
+        if threads > 1:
+            from concurrent.futures import ThreadPoolExecutor
+            pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="ftsc")
+        notice = _CompileNotice(self.variant, self.notify)
+        interrupted = False
         try:
             with _event.install_listener("numba:compile", notice):
+                if pool is not None:
+                    ip[IP_K1] = 0
+                    block(0)  # compile (or load) in this thread, before the threads start: a no-op run
                 while k_done < total:
                     k1 = min(total, k_done + seg)
                     ip[IP_K1] = k1
                     snapshot = (st.Y.copy(), st.IC.copy(), st.FC.copy(), st.LAST.copy()) if python else None
                     t0 = time.perf_counter()
                     try:
-                        call()
+                        if pool is None:
+                            for i in range(nblocks):
+                                block(i)
+                        else:
+                            futs = [pool.submit(block, i) for i in range(nblocks)]
+                            try:
+                                for f in futs:
+                                    f.result()
+                            except KeyboardInterrupt:
+                                for f in futs:  # let the running blocks end their segment
+                                    _wait_ignoring_interrupts(f)
+                                raise
                     except KeyboardInterrupt:
                         if snapshot is not None:  # an interpreted segment may stop mid-step: undo it
                             st.Y[...], st.IC[...], st.FC[...], st.LAST[...] = snapshot
@@ -755,43 +799,37 @@ class Kernel:
                     if not np.any(st.IC[:, IC_STATUS] == ST_SUCCESS):
                         break
                     if el > 0:
-                        seg = int(min(max(seg * min(8.0, max(0.5, self.segment_seconds / el)), 16), total))
+                        seg = int(min(max(seg * min(8.0, max(0.5, self.segment_seconds / el)), 4), total))
         except KeyboardInterrupt:
+            interrupted = True
             live = st.IC[:, IC_STATUS] == ST_SUCCESS
             unfinished = live & (st.IC[:, IC_K] < total)
             st.IC[unfinished, IC_STATUS] = ST_INTERRUPTED
             st.IC[unfinished, IC_KFAIL] = st.IC[unfinished, IC_K]
-            return True
-        return False
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True)
+        return self._finish(st, out, interrupted)
 
     def run(self, y0, *, dt, nsteps, save_k, tol, obs_tol, dp=None, cp=None):
-        """Simulate one trajectory from ``y0`` (4, n); returns a namespace of raw outputs."""
+        """Simulate one trajectory from ``y0`` (4, n); returns a namespace of raw outputs (batch of one)."""
         n = y0.shape[1]
         dp = self.plant.disturbance_params if dp is None else dp
         cp = self.controller.cp if cp is None else cp
-        st = self._state(y0[None])
-        ip, fp = self._options(dt, nsteps, obs_tol)
         cap = save_k.shape[0] + 1
-        out = types.SimpleNamespace(T=np.empty(cap), Y=np.empty((cap, 4, n)), U=np.empty((cap, n)),
-                                    D=np.empty((cap, n)), E=np.empty(cap), L=np.empty(cap))
-        plant, run = self.plant, self.variant.run
-        tolv = np.ascontiguousarray(tol, float)
+        out = types.SimpleNamespace(T=np.empty((1, cap)), Y=np.empty((1, cap, 4, n)), U=np.empty((1, cap, n)),
+                                    D=np.empty((1, cap, n)), E=np.empty((1, cap)), L=np.empty((1, cap)))
+        raw = self._go(y0[None], np.ascontiguousarray(np.atleast_2d(dp), float),
+                       np.ascontiguousarray(np.atleast_2d(cp), float), dt, nsteps, tol, obs_tol,
+                       np.zeros(1, np.int64), save_k, out, 1)
+        return raw
 
-        def _run():
-            run(plant.f0_params, plant.G0_params, dp, cp, self.og, ip, fp, tolv, st.Y[0], st.G[0], st.ginv[0],
-                st.IC[0], st.FC[0], st.LAST[0], save_k, out.T, out.Y, out.U, out.D, out.E, out.L)
-
-        interrupted = self._segments(_run, "run", st, ip, nsteps, 1)
-        return self._finish(st, out, interrupted)
-
-    def run_batch(self, Y0, *, dt, nsteps, tol, obs_tol, DP=None, CP=None, keep=(), save_k=None):
-        """Simulate B trajectories from ``Y0`` (B, 4, n) in parallel; returns a namespace of raw outputs."""
+    def run_batch(self, Y0, *, dt, nsteps, tol, obs_tol, DP=None, CP=None, keep=(), save_k=None, threads=None):
+        """Simulate B trajectories from ``Y0`` (B, 4, n) on ``threads`` threads; returns raw outputs."""
         B, _, n = Y0.shape
         DP = np.atleast_2d(self.plant.disturbance_params) if DP is None else DP
         CP = np.atleast_2d(self.controller.cp) if CP is None else CP
         DP, CP = np.ascontiguousarray(DP, float), np.ascontiguousarray(CP, float)
-        st = self._state(Y0)
-        ip, fp = self._options(dt, nsteps, obs_tol)
         slot = np.full(B, -1, np.int64)
         for m, k in enumerate(keep):
             slot[k] = m
@@ -800,15 +838,8 @@ class Kernel:
         out = types.SimpleNamespace(T=np.full((nk, cap), np.nan), Y=np.full((nk, cap, 4, n), np.nan),
                                     U=np.full((nk, cap, n), np.nan), D=np.full((nk, cap, n), np.nan),
                                     E=np.full((nk, cap), np.nan), L=np.full((nk, cap), np.nan))
-        plant, batch = self.plant, self.variant.batch
-        tolv = np.ascontiguousarray(tol, float)
-
-        def _batch():
-            batch(plant.f0_params, plant.G0_params, DP, CP, self.og, ip, fp, tolv, st.Y, st.G, st.ginv,
-                  st.IC, st.FC, st.LAST, slot, save_k, out.T, out.Y, out.U, out.D, out.E, out.L)
-
-        interrupted = self._segments(_batch, "batch", st, ip, nsteps, B)
-        return self._finish(st, out, interrupted)
+        return self._go(Y0, DP, CP, dt, nsteps, tol, obs_tol, slot, save_k, out,
+                        default_threads() if threads is None else threads)
 
     @staticmethod
     def _finish(st, out, interrupted):
@@ -845,7 +876,8 @@ class Kernel:
         cp = c.cp if cp is None else cp
         calls = {W_F0: (p.f0, (x1, x2, t, p.f0_params, np.empty(n))),
                  W_G0: (p.G0, (x1, x2, t, p.G0_params, np.empty((n, n)))),
-                 W_DIST: (p.disturbance, (t, dp, np.empty(n)))}
+                 W_DIST: (p.disturbance, ((x1, x2, t, dp, np.empty(n)) if p.disturbance_takes_state
+                                          else (t, dp, np.empty(n))))}
         if where in calls:
             fn, args = calls[where]
         else:
@@ -863,6 +895,17 @@ class Kernel:
             except Exception as e:  # noqa: BLE001 - the user's own exception, reported verbatim
                 return f"{type(e).__name__}: {e}"
         return "an exception (at an RK4 stage state; it does not recur at the step's state)"
+
+
+def _wait_ignoring_interrupts(fut):
+    while True:
+        try:
+            fut.result()
+            return
+        except KeyboardInterrupt:
+            continue
+        except Exception:  # noqa: BLE001 - the first error is re-raised by the caller
+            return
 
 
 def status_name(code) -> Status:

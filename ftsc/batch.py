@@ -88,7 +88,7 @@ def _times(last, nsteps, dt):
 def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *,
                    T: float, dt: float, z0_0=None, z1_0=None, method: str = "euler", tol: float = 1e-4,
                    observer_tol: float = 1e-2, disturbance_params=None, controller_params=None,
-                   keep=(), save_every: int = 100) -> BatchResult:
+                   keep=(), save_every: int = 100, threads: int | None = None) -> BatchResult:
     """Simulate B trajectories of one closed loop in parallel.
 
     Parameters
@@ -108,6 +108,9 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
         Trajectories whose states are kept, every ``save_every`` steps.
     save_every : int
         Decimation of the kept states.
+    threads : int, optional
+        Threads that run blocks of trajectories in parallel (the compiled loop
+        releases the GIL); default ``NUMBA_NUM_THREADS`` (the number of cores).
 
     Returns
     -------
@@ -133,6 +136,7 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     tol = C.positive_number("tol", tol)
     observer_tol = C.positive_number("observer_tol", observer_tol)
     save_every = C.save_every(save_every)
+    threads = None if threads is None else C.integer("threads", threads, lo=1)
     DP = None if disturbance_params is None else C.rows("disturbance_params", disturbance_params, B,
                                                          plant.disturbance_params.shape[0])
     CP = None if controller_params is None else C.rows("controller_params", controller_params, B,
@@ -150,10 +154,7 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     cp0 = controller.cp if CP is None else CP[0]
     plant.check(X1[0], X2[0], 0.0, disturbance_params=dp0)
     f0v = plant.eval_f0(X1[0], X2[0], 0.0)
-    zhat = Z1[0]
-    if gains is None:  # the ideal estimate: the law sees the true disturbance
-        zhat = np.empty(n)
-        plant.disturbance(0.0, dp0, zhat)
+    zhat = Z1[0] if gains is not None else plant.eval_disturbance(0.0, X1[0], X2[0], p=dp0)
     controller.check(X1[0], X2[0], zhat, f0v, cp=cp0)
     msg = check_observer_for_plant(observer, plant)
     if msg:
@@ -161,7 +162,7 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     kernel = Kernel(plant, controller, gains, method)
     Y0 = np.ascontiguousarray(np.stack([X1, X2, Z0, Z1], axis=1))
     raw = kernel.run_batch(Y0, dt=dt, nsteps=N, tol=np.full(n, tol), obs_tol=observer_tol, DP=DP, CP=CP,
-                           keep=keep, save_k=save_k)
+                           keep=keep, save_k=save_k, threads=threads)
     st = _times(raw.last_above[:, :n], N, dt)
     ot = _times(raw.last_above[:, n], N, dt)
     ok = raw.status == 0

@@ -223,8 +223,12 @@ class Controller:
 
     Examples
     --------
+    A PD law with disturbance compensation (in a module file, write
+    ``numba.njit(cache=True)`` so the compiled loop is cached; Numba cannot cache
+    a function typed at the prompt):
+
     >>> import numba
-    >>> @numba.njit(cache=True)
+    >>> @numba.njit
     ... def pd_law(x1, x2, zhat, f0v, cp, v):   # v = kp x1 + kd x2 + f0 + zhat
     ...     for i in range(x1.shape[0]):
     ...         v[i] = cp[0] * x1[i] + cp[1] * x2[i] + f0v[i] + zhat[i]

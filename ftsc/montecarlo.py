@@ -54,8 +54,10 @@ def sample_initial_states(n_traj, radius, *, n, seed=0, start=0, sphere=False, x
                           sigma=0.0, delta0=None):
     """Initial states of trajectories ``start .. start + n_traj - 1``: (x1, x2, z0, z1), each (n_traj, n).
 
-    ``z0 = x2 + e0`` with ||e0|| <= ``z0_radius``; ``z1 = delta0 + e1`` with
-    ||e1|| <= ``sigma`` (both uniform in the ball).
+    ``z0 = x2 + e0`` with ||e0|| <= ``z0_radius``; ``z1 = Delta(0) + e1`` with
+    ||e1|| <= ``sigma`` (both uniform in the ball).  ``delta0`` is Delta(0): an
+    (n,) array, or a function ``delta0(x1, x2)`` for a disturbance that depends
+    on the state (default zero).
     """
     n_traj = C.integer("n_traj", n_traj)
     n = C.integer("n", n)
@@ -66,7 +68,9 @@ def sample_initial_states(n_traj, radius, *, n, seed=0, start=0, sphere=False, x
     seed = C.integer("seed", seed, lo=0)
     start = C.integer("start", start, lo=0)
     sphere = C.boolean("sphere", sphere)
-    delta0 = np.zeros(n) if delta0 is None else C.vector("delta0", delta0, n)
+    if delta0 is None:
+        delta0 = np.zeros(n)
+    d0 = delta0 if callable(delta0) else (lambda x1, x2, v=C.vector("delta0", delta0, n): v)
     X1 = np.empty((n_traj, n))
     X2 = np.empty((n_traj, n))
     Z0 = np.empty((n_traj, n))
@@ -75,7 +79,7 @@ def sample_initial_states(n_traj, radius, *, n, seed=0, start=0, sphere=False, x
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(start + j,)))
         X1[j] = _ball(rng, n, radius, sphere)
         X2[j] = _ball(rng, n, x2r, sphere) if x2r > 0 else 0.0
-        Z1[j] = delta0 + (_ball(rng, n, sigma, False) if sigma > 0 else 0.0)
+        Z1[j] = d0(X1[j], X2[j]) + (_ball(rng, n, sigma, False) if sigma > 0 else 0.0)
         Z0[j] = X2[j] + (_ball(rng, n, z0r, False) if z0r > 0 else 0.0)
     return X1, X2, Z0, Z1
 
@@ -226,7 +230,7 @@ def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Co
     X1, X2, Z0, Z1 = sample_initial_states(m, spec["radius"], n=plant.n, seed=spec["seed"], start=start,
                                            sphere=spec["sphere"], x2_radius=spec["x2_radius"],
                                            z0_radius=spec["z0_radius"], sigma=params.disturbance.sigma,
-                                           delta0=plant.eval_disturbance(0.0))
+                                           delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2))
     obs_tol = observer_tolerance(params.observer.k3, spec["dt"], n=plant.n)
     br = simulate_batch(plant, controller, params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
                         T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol)
@@ -328,7 +332,7 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
     # check the plant and the law once, here, before any chunk is scheduled
     X1, X2, Z0, Z1 = sample_initial_states(1, radius, n=plant.n, seed=seed, sphere=sphere, x2_radius=x2_radius,
                                            z0_radius=spec["z0_radius"], sigma=params.disturbance.sigma,
-                                           delta0=plant.eval_disturbance(0.0))
+                                           delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2))
     plant.check(X1[0], X2[0], 0.0)
     controller.check(X1[0], X2[0], Z1[0], plant.eval_f0(X1[0], X2[0], 0.0))
     store = ChunkStore(out, spec, sizes=sizes, note=prog.note) if out is not None else None

@@ -7,7 +7,10 @@ A plant is three functions with one in-place calling convention::
     f0(x1, x2, t, p, out)        # writes f0 into out, shape (n,)
     G0(x1, x2, t, p, out)        # writes G0 into out, shape (n, n)
     disturbance(t, p, out)       # writes Delta(t) into out, shape (n,)
+    disturbance(x1, x2, t, p, out)   # or: a disturbance that depends on the state too
 
+(e.g. a disturbance torque tau_d(t) acting through M(q)^-1 on an arm, or an
+unmodelled part of the dynamics)
 where ``p`` is a float64 parameter array of the plant's choosing.  Functions
 compiled with ``numba.njit`` run at full speed inside the compiled simulator;
 plain Python functions are accepted too and run the same simulator loop in
@@ -27,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _checks as C
-from ._callcheck import check_out_function
+from ._callcheck import _n_params, check_out_function
 from ._checks import InputTypeError, InputValueError
 from ._jit import is_compiled, njit_leaf
 
@@ -155,6 +158,11 @@ def table2_disturbance() -> SinusoidalDisturbance:
 _RETURNING_HINT = "for a function that returns its value, build the plant with AffinePlant.from_functions"
 
 
+def disturbance_takes_state(fn) -> bool:
+    """True for a disturbance ``d(x1, x2, t, p, out)`` (5 arguments), False for ``d(t, p, out)``."""
+    return _n_params(fn) == 5
+
+
 @dataclass(frozen=True)
 class AffinePlant:
     """The second-order affine plant (7) in dimension n.
@@ -167,8 +175,9 @@ class AffinePlant:
         Known drift and input matrix, writing into ``out`` (shape (n,) and (n, n)).
         Compile them with ``numba.njit(cache=True)`` for full speed and a loop
         that is compiled once and loaded from disk in later processes.
-    disturbance : callable ``d(t, p, out)``
-        The unknown Delta(t) (unknown to the controller; used only by the plant).
+    disturbance : callable ``d(t, p, out)`` or ``d(x1, x2, t, p, out)``
+        The unknown Delta (unknown to the controller; used only by the plant),
+        a function of time, or of the state and time.
     f0_params, G0_params, disturbance_params : float arrays passed as ``p``.
     delta_bound : float or None
         delta of Assumption 1: a known bound on sup_t ||dDelta/dt||.  Monte Carlo
@@ -207,6 +216,10 @@ class AffinePlant:
         for nm in ("f0", "G0", "disturbance"):
             if not callable(getattr(self, nm)):
                 raise InputTypeError(f"plant {nm} must be callable, got {type(getattr(self, nm)).__name__}")
+        nd = _n_params(self.disturbance)
+        if nd not in (None, 3, 5):
+            raise InputTypeError(f"plant disturbance must be disturbance(t, p, out) or disturbance(x1, x2, t, p, out), "
+                                 f"writing into out; it takes {nd} arguments")
         for nm in ("f0_params", "G0_params", "disturbance_params"):
             a = C.real(nm, np.atleast_1d(getattr(self, nm)) if not isinstance(getattr(self, nm), (str, bytes))
                        else getattr(self, nm))
@@ -249,14 +262,26 @@ class AffinePlant:
         self.G0(np.asarray(x1, float), np.asarray(x2, float), float(t), self.G0_params, out)
         return out
 
-    def eval_disturbance(self, t):
+    @property
+    def disturbance_takes_state(self) -> bool:
+        """True when the disturbance is ``d(x1, x2, t, p, out)`` (depends on the state)."""
+        return disturbance_takes_state(self.disturbance)
+
+    def eval_disturbance(self, t, x1=None, x2=None, p=None):
+        """Delta at time t (and at the state (x1, x2), needed when the disturbance depends on it)."""
         out = np.empty(self.n)
-        self.disturbance(float(t), self.disturbance_params, out)
+        p = self.disturbance_params if p is None else p
+        if self.disturbance_takes_state:
+            if x1 is None or x2 is None:
+                raise InputTypeError(f"plant {self.name!r}: the disturbance depends on the state; give x1 and x2")
+            self.disturbance(np.ascontiguousarray(x1, float), np.ascontiguousarray(x2, float), float(t), p, out)
+        else:
+            self.disturbance(float(t), p, out)
         return out
 
-    def initial_disturbance_norm(self) -> float:
+    def initial_disturbance_norm(self, x1=None, x2=None) -> float:
         """||Delta(0)||: with z1(0) = 0 this is the initial estimate error sigma must bound (Assumption 1)."""
-        return float(np.linalg.norm(self.eval_disturbance(0.0)))
+        return float(np.linalg.norm(self.eval_disturbance(0.0, x1, x2)))
 
     def check(self, x1=None, x2=None, t: float = 0.0, disturbance_params=None) -> None:
         """Call f0, G0 and the disturbance once at ``(x1, x2, t)`` and raise on the first problem.
@@ -277,8 +302,13 @@ class AffinePlant:
         check_out_function(self.G0, f"plant {self.name!r} G0",
                            (x1.copy(), x2.copy(), t, self.G0_params, np.empty((n, n))),
                            "G0(x1, x2, t, p, out)", _RETURNING_HINT)
-        check_out_function(self.disturbance, f"plant {self.name!r} disturbance", (t, dp, np.empty(n)),
-                           "disturbance(t, p, out)", _RETURNING_HINT)
+        if self.disturbance_takes_state:
+            check_out_function(self.disturbance, f"plant {self.name!r} disturbance",
+                               (x1.copy(), x2.copy(), t, dp, np.empty(n)), "disturbance(x1, x2, t, p, out)",
+                               _RETURNING_HINT)
+        else:
+            check_out_function(self.disturbance, f"plant {self.name!r} disturbance", (t, dp, np.empty(n)),
+                               "disturbance(t, p, out)", _RETURNING_HINT)
 
     def with_disturbance(self, disturbance: SinusoidalDisturbance) -> "AffinePlant":
         if not isinstance(disturbance, SinusoidalDisturbance):
@@ -294,7 +324,7 @@ class AffinePlant:
         """Plant from plain Python functions in the returning form.
 
         ``f0(x1, x2, t) -> (n,)``, ``G0(x1, x2, t) -> (n, n)``, ``disturbance(t) -> (n,)``
-        (default zero).  Runs the simulator loop in Python: correct but slow
+        or ``disturbance(x1, x2, t) -> (n,)`` (default zero).  Runs the simulator loop in Python: correct but slow
         (about 10-50 us per step); a returned value of the wrong shape stops the
         run with a message.
         """
@@ -318,8 +348,12 @@ class AffinePlant:
         def G0_(x1, x2, t, p, out):
             _put("G0", G0(x1, x2, t), out)
 
-        def d_(t, p, out):
-            _put("disturbance", disturbance(t), out)
+        if _n_params(disturbance) == 3:
+            def d_(x1, x2, t, p, out):
+                _put("disturbance", disturbance(x1, x2, t), out)
+        else:
+            def d_(t, p, out):
+                _put("disturbance", disturbance(t), out)
 
         for wrapped, user in ((f0_, f0), (G0_, G0), (d_, disturbance)):
             wrapped.__qualname__ = getattr(user, "__qualname__", wrapped.__qualname__)

@@ -217,7 +217,7 @@ def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *
     C.check_memory(8.0 * (ns + 1) * (6 * n + 4), f"keeping {ns:,} samples of n = {n}", "raise save_every or shorten T")
     save_k = save_indices(N, save_every)
     plant.check(x1_0, x2_0, 0.0)
-    zhat = z1_0 if gains is not None else plant.eval_disturbance(0.0)
+    zhat = z1_0 if gains is not None else plant.eval_disturbance(0.0, x1_0, x2_0)
     controller.check(x1_0, x2_0, zhat, plant.eval_f0(x1_0, x2_0, 0.0))
     msg = check_observer_for_plant(observer, plant)
     if msg:
@@ -229,17 +229,16 @@ def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *
     nsaved = int(raw.saved[0])
     st = status_name(code)
     t_fail = float("nan") if st is Status.SUCCESS else float(raw.kfail[0]) * dt
+    o = raw.out
+    Y = o.Y[0, :nsaved]
     if st is Status.SUCCESS:
         msg = f"reached T = {T:g} s in {N} steps of dt = {dt:g} s"
     else:
-        ylast = raw.out.Y[nsaved - 1] if nsaved else y0
-        msg = kernel.failure_message(code, raw.where[0], raw.kfail[0], dt, ylast)
-    o = raw.out
-    Y = o.Y[:nsaved]
+        msg = kernel.failure_message(code, raw.where[0], raw.kfail[0], dt, Y[-1] if nsaved else y0)
     return SimulationResult(
-        t=o.T[:nsaved].copy(), x1=Y[:, 0].copy(), x2=Y[:, 1].copy(), z0=Y[:, 2].copy(),
-        z1=Y[:, 3].copy(), u=o.U[:nsaved].copy(), delta=o.D[:nsaved].copy(),
-        energy=o.E[:nsaved].copy(), path_length=o.L[:nsaved].copy(), status=st, message=msg,
+        t=o.T[0, :nsaved].copy(), x1=Y[:, 0].copy(), x2=Y[:, 1].copy(), z0=Y[:, 2].copy(),
+        z1=Y[:, 3].copy(), u=o.U[0, :nsaved].copy(), delta=o.D[0, :nsaved].copy(),
+        energy=o.E[0, :nsaved].copy(), path_length=o.L[0, :nsaved].copy(), status=st, message=msg,
         t_fail=t_fail, dt=dt, method=method, save_every=save_every, controller=controller.name,
         meta={"plant": plant.name, "n": n, "T": T, "observer": (None if gains is None else
               {"k1": observer.k1, "k2": observer.k2, "k3": observer.k3, "lam": observer.lam}),
