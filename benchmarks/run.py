@@ -44,12 +44,87 @@ def best(f, repeat=3):
 
 
 def compile_time() -> float:
-    code = ("import time;t=time.perf_counter();import ftsc;"
-            "ftsc.simulate(x1_0=[1,2,3],x2_0=[0,0,0],T=1e-3,dt=1e-4);print(time.perf_counter()-t)")
+    code = ("import time;t=time.perf_counter();import ftsc;p=ftsc.table2();"
+            "ftsc.simulate(ftsc.table2_plant(),ftsc.table2_controller('sync'),p.observer,[1,2,3],[0,0,0],"
+            "T=1e-3,dt=1e-4);print(time.perf_counter()-t)")
     with tempfile.TemporaryDirectory() as d:
         env = dict(os.environ, NUMBA_CACHE_DIR=d)
         r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     return float(r.stdout.strip().splitlines()[-1])
+
+
+_USER_RUN = """
+import json, sys, time
+t0 = time.perf_counter()
+import numpy as np
+sys.path.insert(0, {examples!r})
+import ftsc, own_plant_arm as arm
+plant = arm.arm_plant()
+p = ftsc.table2().replace(sigma=1.2, delta=plant.delta_bound)
+ctrl = ftsc.SynchronizedController.from_params(p)
+t1 = time.perf_counter()
+if {batch}:
+    ftsc.simulate_batch(plant, ctrl, p.observer, np.tile([0.8, -0.5], (8, 1)), np.zeros((8, 2)), T=1.0, dt=1e-4)
+else:
+    ftsc.simulate(plant, ctrl, p.observer, [0.8, -0.5], [0, 0], T=1.0, dt=1e-4)
+t2 = time.perf_counter()
+r = ftsc.simulate(plant, ctrl, p.observer, [0.8, -0.5], [0, 0], T=10.0, dt=1e-4, save_every=10**5)
+t3 = time.perf_counter()
+print(json.dumps({{"import_s": t1 - t0, "first_call_s": t2 - t1, "total_s": t2 - t0, "ns_per_step": (t3 - t2) / 1e5 * 1e9}}))
+"""
+
+_NOSOURCE_RUN = """
+import time
+t0 = time.perf_counter()
+import numba, numpy as np, ftsc
+@numba.njit
+def f0(x1, x2, t, p, out):
+    for i in range(x1.shape[0]):
+        out[i] = 5.0 * x1[i]
+base = ftsc.table2_plant()
+plant = ftsc.AffinePlant(3, f0, base.G0, base.disturbance, [0.0], base.G0_params, base.disturbance_params,
+                         G0_constant=True)
+p = ftsc.table2()
+ftsc.simulate(plant, ftsc.table2_controller("sync"), p.observer, [1, 2, 3], [0, 0, 0], T=1e-3, dt=1e-4)
+print(time.perf_counter() - t0)
+"""
+
+
+def _user(code, env):
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def compile_once() -> dict:
+    """A user's njit plant (the README's two-link arm): compiled once, then loaded from disk in later processes.
+
+    Each number is one fresh Python process.  "cold": an empty Numba cache (ftsc's own functions and the
+    loop bound to the arm are compiled); "warm": the cache the cold run left.
+    """
+    ex = str(HERE.parent / "examples")
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=d)
+        out["cold_simulate"] = _user(_USER_RUN.format(examples=ex, batch=False), env)
+        out["warm_simulate"] = _user(_USER_RUN.format(examples=ex, batch=False), env)
+        out["warm_batch"] = _user(_USER_RUN.format(examples=ex, batch=True), env)
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=d)
+        out["cold_batch_first"] = _user(_USER_RUN.format(examples=ex, batch=True), env)
+    # a plant typed at the prompt (no source file): Numba cannot cache it; the cost in every process
+    times = []
+    for _ in range(2):
+        r = subprocess.run([sys.executable, "-c", _NOSOURCE_RUN], capture_output=True, text=True, check=True)
+        times.append(float(r.stdout.strip().splitlines()[-1]))
+    out["no_source_each_process_s"] = times
+    # the same plant as plain Python functions (the interpreted loop)
+    py = ftsc.AffinePlant.from_functions(3, lambda x1, x2, t: 5.0 * x1, lambda x1, x2, t: 2.0 * np.eye(3),
+                                         ftsc.table2_disturbance())
+    steps = 2000
+    t0 = time.perf_counter()
+    ftsc.simulate(py, CTRL, P.observer, X1, X2, T=steps * 1e-4, dt=1e-4)
+    out["python_plant_us_per_step"] = (time.perf_counter() - t0) / steps * 1e6
+    return out
 
 
 def rhs_factory():
@@ -57,14 +132,24 @@ def rhs_factory():
     og = P.observer
     plant = PLANT
 
+    from ftsc.observer import _observer_rhs, observer_gains_array
+
+    gains = observer_gains_array(og)
+    law, cp = CTRL.law, CTRL.cp
+    n = 3
+
     def F(t, y):
-        x1, x2, z0, z1 = y[0:3], y[3:6], y[6:9], y[9:12]
-        f0 = plant.eval_f0(x1, x2, t)
-        G = plant.eval_G0(x1, x2, t)
-        u = CTRL.control(x1, x2, z1, f0, G)
+        # the compiled functions themselves, without the argument checks of the Python helpers
+        x1, x2, z0, z1 = (np.ascontiguousarray(y[i:i + n]) for i in range(0, 4 * n, n))
+        f0, G, d, v = np.empty(n), np.empty((n, n)), np.empty(n), np.empty(n)
+        plant.f0(x1, x2, t, plant.f0_params, f0)
+        plant.G0(x1, x2, t, plant.G0_params, G)
+        plant.disturbance(t, plant.disturbance_params, d)
+        law(x1, x2, z1, f0, cp, v)
+        u = -np.linalg.solve(G, v)
         known = f0 + G @ u
-        d = plant.eval_disturbance(t)
-        dz0, dz1 = ftsc.observer_rhs(z0, z1, x2, known, og)
+        dz0, dz1 = np.empty(n), np.empty(n)
+        _observer_rhs(z0, z1, x2, known, gains, dz0, dz1)
         return np.concatenate([x2, known + d, dz0, dz1])
     return F
 
@@ -156,6 +241,9 @@ def main():
     print("compile time (fresh cache) ...", flush=True)
     res["compile_s"] = compile_time()
 
+    print("compile once: a user's plant in fresh processes ...", flush=True)
+    res["compile_once"] = compile_once()
+
     ftsc.simulate(PLANT, CTRL, P.observer, X1, X2, T=0.01, dt=1e-5)
     N = 10**6
     t_single, r = best(lambda: ftsc.simulate(PLANT, CTRL, P.observer, X1, X2, T=10.0, dt=1e-5, save_every=N))
@@ -198,7 +286,9 @@ def main():
     res["numpy_loop"] = {"wall_s": nl["wall_s"], "steps": steps_np, "ns_per_step": nl["wall_s"] / steps_np * 1e9,
                          "error_at_cmp": float(np.abs(nl["x1"] - x_ref).max())}
     res["speedup_vs_numpy_loop"] = (nl["wall_s"] / steps_np) / (t_single / N)
-    res["targets"] = {"single_ns_per_step": 150, "batch_traj_steps_per_s": 25e6, "speedup_vs_solve_ivp": 1000}
+    res["targets"] = {"single_ns_per_step": 150, "batch_traj_steps_per_s": 25e6, "speedup_vs_solve_ivp": 1000,
+                      "user_first_call_warm_simulate_s": 2.0, "user_first_call_warm_batch_s": 3.0,
+                      "user_cold_compile_s": 15.0}
     res["accuracy_note"] = (f"max |x1 - x1_ref| at t = {T_CMP} s against ftsc at dt = 1e-6; adaptive baselines "
                             "evaluate the law continuously, ftsc samples and holds it")
 
@@ -217,7 +307,18 @@ def main():
         ("NumPy step loop", f"{res['numpy_loop']['ns_per_step'] / 1e3:.1f} us/step", f"{steps_np} steps",
          f"{res['numpy_loop']['error_at_cmp']:.1e}", f"ftsc {res['speedup_vs_numpy_loop']:.0f}x faster"),
     ]
+    co = res["compile_once"]
     print(f"\ncompile time (fresh cache): {res['compile_s']:.1f} s")
+    print("a user's njit plant (two-link arm), fresh processes -- first call / whole process:")
+    for k, label, target in (("cold_simulate", "cold cache, simulate", 15.0), ("warm_simulate", "warm cache, simulate", 2.0),
+                             ("warm_batch", "warm cache, simulate_batch", 3.0),
+                             ("cold_batch_first", "cold cache, simulate_batch first", 15.0)):
+        v = co[k]
+        print(f"  {label:<34}{v['first_call_s']:6.2f} s / {v['total_s']:6.2f} s   target <= {target:g} s"
+              f"   ({'met' if v['total_s'] <= target else 'NOT met'})")
+    print(f"  compiled loop for the arm: {co['warm_simulate']['ns_per_step']:.0f} ns/step; plain Python plant: "
+          f"{co['python_plant_us_per_step']:.1f} us/step; a plant with no source file (typed at the prompt) compiles "
+          f"in every process: {', '.join(f'{t:.1f}' for t in co['no_source_each_process_s'])} s")
     print(f"{'implementation':<30}{'speed':<34}{'wall':<36}{'err@0.02s':<11}ratio")
     for r in rows:
         print(f"{r[0]:<30}{r[1]:<34}{r[2]:<36}{r[3]:<11}{r[4]}")
