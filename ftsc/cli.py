@@ -129,23 +129,99 @@ def _positive(text):
     return v
 
 
+#: built-in plants reachable by name from the command line
+BUILTIN_PLANTS = {"table2": "the plant of Table 2 (n = 3)"}
+
+
+def _load_object(text: str, flag: str):
+    """``module:attribute`` or ``path/to/file.py:attribute`` -> the object (called if it is a factory)."""
+    import importlib
+    import importlib.util
+    from pathlib import Path
+
+    if ":" not in text:
+        raise UsageError(f"{flag}: {text!r} is not a built-in name nor MODULE:ATTRIBUTE or FILE.py:ATTRIBUTE")
+    where, _, attr = text.rpartition(":")
+    try:
+        if where.endswith(".py"):
+            path = Path(where)
+            if not path.is_file():
+                raise UsageError(f"{flag}: no file {where}")
+            name = path.stem
+            spec = importlib.util.spec_from_file_location(name, path)
+            mod = importlib.util.module_from_spec(spec)
+            sys.modules[name] = mod
+            sys.path.insert(0, str(path.resolve().parent))
+            spec.loader.exec_module(mod)
+        else:
+            mod = importlib.import_module(where)
+    except UsageError:
+        raise
+    except Exception as e:  # noqa: BLE001 - the user's module failed to import: say so in one line
+        raise UsageError(f"{flag}: cannot import {where}: {type(e).__name__}: {e}") from None
+    if not hasattr(mod, attr):
+        raise UsageError(f"{flag}: {where} has no attribute {attr!r}")
+    obj = getattr(mod, attr)
+    if callable(obj) and not hasattr(obj, "law") and not hasattr(obj, "f0") and not isinstance(obj, type):
+        try:
+            obj = obj()
+        except Exception as e:  # noqa: BLE001
+            raise UsageError(f"{flag}: {text}() raised {type(e).__name__}: {e}") from None
+    return obj
+
+
+def _plant_from(args):
+    from .plants import AffinePlant, table2_plant
+
+    name = getattr(args, "plant", "table2") or "table2"
+    if name in BUILTIN_PLANTS:
+        return {"table2": table2_plant}[name]()
+    if ":" not in name:
+        raise UsageError(f"--plant: unknown plant {name!r}; built-in: {', '.join(BUILTIN_PLANTS)}; "
+                         "or give MODULE:ATTRIBUTE or FILE.py:ATTRIBUTE of your own AffinePlant")
+    plant = _load_object(name, "--plant")
+    if not isinstance(plant, AffinePlant):
+        raise UsageError(f"--plant {name}: is a {type(plant).__name__}, not an ftsc.AffinePlant")
+    return plant
+
+
+def _controller_from(args, params):
+    """'sync'/'elementwise' (with the parameters' gains) or MODULE:ATTRIBUTE of a Controller."""
+    from .controllers import Controller, table2_controller
+
+    if args.controller in ("sync", "elementwise"):
+        return table2_controller(args.controller, params)
+    ctrl = _load_object(args.controller, "--controller")
+    if not isinstance(ctrl, Controller):
+        raise UsageError(f"--controller {args.controller}: is a {type(ctrl).__name__}, not an ftsc.Controller")
+    return ctrl
+
+
+def _controller_arg(text):
+    if text in ("sync", "elementwise") or ":" in text:
+        return text
+    raise argparse.ArgumentTypeError(f"must be sync, elementwise or MODULE:ATTRIBUTE of an ftsc.Controller, "
+                                     f"got {text!r}")
+
+
 def _cmd_simulate(args) -> int:
     import numpy as np
 
-    from .controllers import table2_controller
     from .metrics import summarize
-    from .plants import table2_plant
     from .simulate import simulate
 
     params = _params_from(args)
-    plant = table2_plant()
+    plant = _plant_from(args)
+    ctrl = _controller_from(args, params)
+    if args.x2 is None:
+        args.x2 = [0.0] * plant.n
     for name in ("x1", "x2"):
         if len(getattr(args, name)) != plant.n:
-            raise UsageError(f"--{name} needs {plant.n} components for the Table 2 plant, got {len(getattr(args, name))}")
+            raise UsageError(f"--{name} needs {plant.n} components for plant {plant.name!r}, "
+                             f"got {len(getattr(args, name))}")
     if args.dt > args.T:
         raise UsageError(f"--dt {args.dt:g} must not exceed --T {args.T:g}")
-    res = simulate(plant, table2_controller(args.controller, params), params.observer, np.array(args.x1),
-                   np.array(args.x2),
+    res = simulate(plant, ctrl, params.observer, np.array(args.x1), np.array(args.x2),
                    T=args.T, dt=args.dt, method=args.method, save_every=args.save_every)
     summary = summarize(res, tol=args.tol)
     if args.out:
@@ -155,7 +231,7 @@ def _cmd_simulate(args) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"controller {args.controller}: {res.message}")
+        print(f"plant {plant.name!r}, controller {ctrl.name!r}: {res.message}")
         st = ", ".join("never" if v is None else f"{v:.4f}" for v in summary["settling_times"])
         print(f"settling times at tol {args.tol:g}: [{st}] s")
         f = lambda v, spec=".4f": "n/a" if v is None else format(v, spec)
@@ -191,7 +267,8 @@ def _cmd_design(args) -> int:
     from .design import design_for_deadline
 
     params = _params_from(args)
-    d = design_for_deadline(params, args.deadline, observer_share=args.observer_share)
+    plant = _plant_from(args) if args.plant != "table2" else None
+    d = design_for_deadline(params, args.deadline, observer_share=args.observer_share, plant=plant)
     if args.json:
         print(json.dumps(d.as_dict()))
         return 0
@@ -241,14 +318,13 @@ def _cmd_montecarlo(args) -> int:
             import distributed  # noqa: F401
         except ImportError:
             raise UsageError(f"--scheduler: {INSTALL_HINT}") from None
-    from .plants import table2_plant
-
-    plant = table2_plant()
+    plant = _plant_from(args)
+    controller = args.controller if args.controller in ("sync", "elementwise") else _controller_from(args, params)
     kw = dict(T=args.T, dt=args.dt, seed=args.seed, sphere=args.sphere, x2_radius=args.x2_radius,
               z0_radius=args.z0_radius, tol=args.tol, bound=args.bound, chunk=args.chunk, progress=progress,
               scheduler=args.scheduler)
     if args.sweep:
-        rows = mc.radius_sweep(plant, args.controller, params, args.sweep, args.n, out=args.out, **kw)
+        rows = mc.radius_sweep(plant, controller, params, args.sweep, args.n, out=args.out, **kw)
         out = {"sweep": rows}
         if args.out:
             from pathlib import Path
@@ -266,7 +342,7 @@ def _cmd_montecarlo(args) -> int:
                       f"tightness {_maybe(r['tightness'], '.3f')}, violations {r['violations']}, "
                       f"diverged {r['diverged']}")
         return EXIT_BOUND_FAILED if any(r["failures"] for r in rows) else 0
-    res = mc.run_montecarlo(plant, args.controller, params, args.n, args.radius, out=args.out, **kw)
+    res = mc.run_montecarlo(plant, controller, params, args.n, args.radius, out=args.out, **kw)
     s = res.summary()
     if args.out:
         mc.write_outputs(args.out, res, s)
@@ -274,7 +350,8 @@ def _cmd_montecarlo(args) -> int:
     if args.json:
         print(json.dumps(s))
     else:
-        print(f"{s['n']} trajectories, {args.controller} controller, radius {args.radius:g}, dt {args.dt:g}, T {args.T:g}")
+        print(f"{s['n']} trajectories, plant {plant.name!r}, {s['settings']['controller']} controller, "
+              f"radius {args.radius:g}, dt {args.dt:g}, T {args.T:g}")
         print(f"settling time at tol {args.tol:g}: max {s['max_settling_time']} s, "
               + ", ".join(f"{k} {v:.4f}" for k, v in s["quantiles"].items()))
         print(f"T_c (37) = {s['T_c']:.4f} s, T_c-bar (50) = {s['T_c_classical']:.4f} s; "
@@ -291,6 +368,15 @@ def _cmd_montecarlo(args) -> int:
 # ------------------------------------------------------------------ main ----
 
 
+def _add_plant_flags(p) -> None:
+    p.add_argument("--plant", default="table2", metavar="PLANT",
+                   help="built-in plant (" + ", ".join(BUILTIN_PLANTS) + "; default table2) or MODULE:ATTRIBUTE or "
+                        "FILE.py:ATTRIBUTE of your own ftsc.AffinePlant (or of a function returning one)")
+    p.add_argument("--controller", type=_controller_arg, default="sync", metavar="CTRL",
+                   help="sync (28), elementwise (44) -- with the parameter flags' gains -- or MODULE:ATTRIBUTE of "
+                        "an ftsc.Controller (default sync)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="ftsc", description="Fixed-time-synchronized control (Jiang, Ge, Ji, Li).")
     from . import __version__
@@ -302,10 +388,10 @@ def build_parser() -> argparse.ArgumentParser:
     pb.add_argument("--json", action="store_true", help="print one JSON object")
     pb.set_defaults(func=_cmd_bounds)
 
-    ps = sub.add_parser("simulate", help="one closed-loop run on the Table 2 plant and its metrics")
-    ps.add_argument("--controller", choices=["sync", "elementwise"], default="sync")
+    ps = sub.add_parser("simulate", help="one closed-loop run and its metrics")
+    _add_plant_flags(ps)
     ps.add_argument("--x1", type=_vector, required=True, help="initial x1, e.g. 1,2,3")
-    ps.add_argument("--x2", type=_vector, default=[0.0, 0.0, 0.0], help="initial x2 (default 0,0,0)")
+    ps.add_argument("--x2", type=_vector, default=None, help="initial x2 (default 0)")
     ps.add_argument("--T", type=_positive, default=10.0, help="horizon in s (default 10)")
     ps.add_argument("--dt", type=_positive, default=1e-4, help="fixed step in s (default 1e-4)")
     ps.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance (default 1e-4)")
@@ -327,6 +413,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     pd = sub.add_parser("design", help="scale the gains so that the bound T_c (37) meets a deadline")
     pd.add_argument("--deadline", type=_positive, required=True, help="required settling-time bound in s")
+    pd.add_argument("--plant", default="table2", metavar="PLANT",
+                    help="check the plant's declared sup||dDelta/dt|| against delta (built-in name or MODULE:ATTR)")
     pd.add_argument("--observer-share", dest="observer_share", type=_num, default=0.25,
                     help="largest share of the deadline left to the observer bound T_ob (default 0.25)")
     pd.add_argument("--json", action="store_true", help="print one JSON object")
@@ -337,7 +425,7 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--n", type=_pos_int, required=True, help="number of trajectories")
     pm.add_argument("--radius", type=_positive, default=None, help="radius R of the initial states")
     pm.add_argument("--sweep", type=_vector, default=None, help="radii for a sweep, e.g. 1,10,100,1000")
-    pm.add_argument("--controller", choices=["sync", "elementwise"], default="sync")
+    _add_plant_flags(pm)
     pm.add_argument("--T", type=_positive, default=10.0)
     pm.add_argument("--dt", type=_positive, default=1e-4)
     pm.add_argument("--tol", type=_positive, default=1e-4)

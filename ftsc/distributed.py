@@ -40,7 +40,7 @@ def map_chunks(scheduler: str, spec: dict, chunks, finished, plant, controller) 
     try:
         futures = {}
         for c, start, size in chunks:
-            fut = client.submit(run_chunk, spec, start, size, plant, controller,
+            fut = client.submit(run_chunk, spec, start, size, plant, controller, 1,
                                 key=f"ftsc-chunk-{spec['seed']}-{c}-{start}", pure=False)
             futures[fut] = c
         for fut in distributed.as_completed(list(futures)):

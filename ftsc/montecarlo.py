@@ -224,8 +224,12 @@ def _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radi
             "loop": loop_identity(plant, controller), "ftsc_sampling": 2}
 
 
-def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Controller) -> dict:
-    """Simulate trajectories ``start .. start + m - 1`` of a run (top-level: runs on Dask workers too)."""
+def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Controller, threads=None) -> dict:
+    """Simulate trajectories ``start .. start + m - 1`` of a run (top-level: runs on Dask workers too).
+
+    ``threads``: threads of the batch simulator (default: every core; the Dask backend passes 1 per
+    worker thread, so a worker with k threads runs k chunks at once without oversubscribing).
+    """
     params = FTSCParams.from_flat(**spec["params"])
     X1, X2, Z0, Z1 = sample_initial_states(m, spec["radius"], n=plant.n, seed=spec["seed"], start=start,
                                            sphere=spec["sphere"], x2_radius=spec["x2_radius"],
@@ -233,7 +237,7 @@ def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Co
                                            delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2))
     obs_tol = observer_tolerance(params.observer.k3, spec["dt"], n=plant.n)
     br = simulate_batch(plant, controller, params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
-                        T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol)
+                        T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol, threads=threads)
     if np.any(br.status == Status.INTERRUPTED):
         raise KeyboardInterrupt
     return {"x1_0": X1, "x2_0": X2, "z0_0": Z0, "z1_0": Z1, "settling_times": br.settling_times,
