@@ -85,7 +85,7 @@ _SOLVE_OK, _SOLVE_SINGULAR, _SOLVE_NONFINITE = 0, 1, 2
 # ------------------------------------------------------------------ helpers
 
 
-@njit_leaf(inline="always")
+@njit_leaf
 def _solve_neg(G, v, u, LU):
     """Solve ``G u = -v`` by Gaussian elimination with partial pivoting.
 
@@ -210,7 +210,7 @@ def _finite2(a):
     return True
 
 
-@njit_leaf(inline="always")
+@njit_leaf
 def _save(j, t, Y, u, d, energy, length, T_out, Y_out, U_out, D_out, E_out, L_out):
     T_out[j] = t
     for r in range(4):

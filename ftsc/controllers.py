@@ -160,7 +160,7 @@ def _ew_coeffs(x, y, cp):
     return l3 * x + l4 * ax * x, l3 * y + 2.0 * l4 * ax * y, BRANCH_INNER
 
 
-@njit_leaf(inline="always")
+@njit_leaf
 def _ew_law(x1, x2, zhat, f0v, cp, v):
     """Element-wise controller (44): v_i = a2 sig_c^p2(s_i) + b2 sig_c^g2(s_i) + ds_s_i + f0_i + zhat_i."""
     a2 = cp[7]

@@ -49,7 +49,7 @@ __all__ = [
 # ------------------------------------------------------------ built-ins
 
 
-@njit_leaf(inline="always")
+@njit_leaf
 def _linear_f0(x1, x2, t, p, out):
     """f0 = A1 x1 + A2 x2 + c with p = [A1.ravel(), A2.ravel(), c]."""
     n = x1.shape[0]
