@@ -141,6 +141,8 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
                                                          plant.disturbance_params.shape[0])
     CP = None if controller_params is None else C.rows("controller_params", controller_params, B,
                                                        controller.cp.shape[0])
+    if CP is not None:
+        controller.check_constants(CP)
     if isinstance(keep, (str, bytes)) or not hasattr(keep, "__iter__"):
         raise C.InputTypeError(f"keep must be a sequence of trajectory indices, got {keep!r}")
     keep = [C.integer("keep index", k, lo=0, hi=B - 1) for k in keep]

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from ._checks import InputError
@@ -75,11 +76,33 @@ def _bounds_summary(params) -> dict:
     }
 
 
+def _fmt_num(v, digits=4) -> str:
+    """A number for people: fixed-point with ``digits`` decimals, or 4 significant digits when huge or tiny."""
+    if v is None:
+        return "n/a"
+    v = float(v)
+    if not math.isfinite(v):
+        return "inf" if v > 0 else ("-inf" if v < 0 else "nan")
+    if v != 0 and (abs(v) >= 1e6 or abs(v) < 10 ** -digits):
+        return f"{v:.4g}"
+    return f"{v:.{digits}f}"
+
+
+def _strict(summary: dict) -> dict:
+    """Strict JSON: a non-finite number becomes null, and ``non_finite`` names where and why."""
+    bad = [k for k, v in summary.items() if isinstance(v, float) and not math.isfinite(v)]
+    out = {k: (None if k in bad else v) for k, v in summary.items()}
+    if bad:
+        out["non_finite"] = {"keys": bad, "note": "these bounds overflow or are undefined for these parameters "
+                                                  "(null in JSON)"}
+    return out
+
+
 def _cmd_bounds(args) -> int:
     params = _params_from(args)
     s = _bounds_summary(params)
     if args.json:
-        print(json.dumps(s, indent=None))
+        print(json.dumps(_strict(s), indent=None, allow_nan=False))
         return 0
     rows = [
         ("observer (Theorem 2, (14)-(15))", None),
@@ -105,7 +128,7 @@ def _cmd_bounds(args) -> int:
     p = s["params"]
     print("parameters: " + ", ".join(f"{k}={v:.6g}" for k, v in p.items()))
     for label, val in rows:
-        print(label if val is None else f"{label:<{width}}{val:12.4f}" + (" s" if label.strip().startswith(("T", "gamma")) else ""))
+        print(label if val is None else f"{label:<{width}}{_fmt_num(val):>12}" + (" s" if label.strip().startswith(("T", "gamma")) else ""))
     return 0
 
 
@@ -221,13 +244,16 @@ def _cmd_simulate(args) -> int:
                              f"got {len(getattr(args, name))}")
     if args.dt > args.T:
         raise UsageError(f"--dt {args.dt:g} must not exceed --T {args.T:g}")
+    out_path = None
+    if args.out:
+        from .simulate import result_path
+        out_path = result_path(args.out)   # checked before the run, not after it
     res = simulate(plant, ctrl, params.observer, np.array(args.x1), np.array(args.x2),
                    T=args.T, dt=args.dt, method=args.method, save_every=args.save_every)
     summary = summarize(res, tol=args.tol)
-    if args.out:
+    if out_path is not None:
         res.meta["params"] = params.to_flat()
-        res.save(args.out)
-        summary["out"] = str(args.out)
+        summary["out"] = str(res.save(out_path))
     if args.json:
         print(json.dumps(summary))
     else:
@@ -241,8 +267,10 @@ def _cmd_simulate(args) -> int:
         print(f"path length = {summary['path_length']:.4f} (ratio to straight line {f(summary['path_length_ratio'])})")
         print(f"observer settling time (||z1 - Delta|| <= 1e-2): {f(summary['observer_settling_time'])} s")
         print("final x1 = [" + ", ".join(f"{v:.3e}" for v in summary["final_x1"]) + "]")
-        if args.out:
-            print(f"saved {args.out}")
+        if out_path is not None:
+            print(f"saved {summary['out']}")
+    if res.status == "interrupted":
+        return 130
     return 0 if res.success else 1
 
 
@@ -286,10 +314,17 @@ def _cmd_design(args) -> int:
 
 def _int_at_least(lo):
     def parse(text):
+        t = str(text).strip()
         try:
-            v = int(str(text))
+            v = int(t)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+            try:  # 1e6 is a whole number too
+                f = float(t)
+            except ValueError:
+                f = float("nan")
+            if not (math.isfinite(f) and f.is_integer()):
+                raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+            v = int(f)
         if v < lo:
             raise argparse.ArgumentTypeError(f"must be >= {lo}, got {text!r}")
         return v
@@ -322,7 +357,7 @@ def _cmd_montecarlo(args) -> int:
     controller = args.controller if args.controller in ("sync", "elementwise") else _controller_from(args, params)
     kw = dict(T=args.T, dt=args.dt, seed=args.seed, sphere=args.sphere, x2_radius=args.x2_radius,
               z0_radius=args.z0_radius, tol=args.tol, bound=args.bound, chunk=args.chunk, progress=progress,
-              scheduler=args.scheduler)
+              scheduler=args.scheduler, wait=args.wait)
     if args.sweep:
         rows = mc.radius_sweep(plant, controller, params, args.sweep, args.n, out=args.out, **kw)
         out = {"sweep": rows}
@@ -396,7 +431,8 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--dt", type=_positive, default=1e-4, help="fixed step in s (default 1e-4)")
     ps.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance (default 1e-4)")
     ps.add_argument("--method", choices=["euler", "rk4"], default="euler")
-    ps.add_argument("--save-every", type=int, default=1, dest="save_every")
+    ps.add_argument("--save-every", type=_pos_int, default=1, dest="save_every",
+                    help="keep every N-th step (default 1)")
     ps.add_argument("--out", default=None, help="save the run to this .npz file")
     ps.add_argument("--json", action="store_true", help="print one JSON object")
     _add_param_flags(ps)
@@ -440,6 +476,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="folder for montecarlo.json, the histogram and the chunk checkpoints (rerun to resume)")
     pm.add_argument("--scheduler", default=None,
                     help="Dask scheduler address tcp://HOST:PORT, or 'local' for a LocalCluster (needs ftsc[distributed])")
+    pm.add_argument("--wait", action="store_true",
+                    help="if another run holds --out, wait for it instead of refusing")
     pm.add_argument("--json", action="store_true", help="print one JSON object")
     pm.add_argument("--progress", action="store_true", help="show progress even with --json")
     _add_param_flags(pm)

@@ -97,8 +97,14 @@ def _sync_coeffs(x1, x2, cp):
     for i in range(x1.shape[0]):
         xx += x1[i] * x2[i]
     if r > eps:
-        rho1 = (a1 * (p1 - 1) * ra + b1 * (g1 - 1) * rb) / (r * r)  # (33)
-        return rho2, rho1 * xx, rho2, BRANCH_OUTER
+        if r < 1e150:
+            rho1 = (a1 * (p1 - 1) * ra + b1 * (g1 - 1) * rb) / (r * r)  # (33)
+            return rho2, rho1 * xx, rho2, BRANCH_OUTER
+        # ||x1|| so large that r*r overflows: rho1 x1^T x2 = (a1 (p1-1) r^(p1-1) + ...) (x1/r)^T x2 / r
+        xr = 0.0
+        for i in range(x1.shape[0]):
+            xr += (x1[i] / r) * x2[i]
+        return rho2, (a1 * (p1 - 1) * ra + b1 * (g1 - 1) * rb) * (xr / r), rho2, BRANCH_OUTER
     l1 = cp[5]
     l2 = cp[6]
     r3 = r * r * r
@@ -253,6 +259,9 @@ class Controller:
         py = getattr(self.law, "py_func", self.law)
         return f"Controller({getattr(py, '__qualname__', self.law)!r}, constants={self.cp.tolist()}, name={self.name!r})"
 
+    def check_constants(self, CP) -> None:
+        """Check per-trajectory constants for this law (a law of your own: nothing to check here)."""
+
     def check(self, x1, x2, zhat, f0v, cp=None) -> np.ndarray:
         """Call the law once and raise (one line naming it) on a wrong signature, shape or value; returns v."""
         x1 = np.ascontiguousarray(x1, float)
@@ -308,6 +317,25 @@ class _SlidingModeController(Controller):
         if not isinstance(params, FTSCParams):
             raise InputTypeError(f"params must be FTSCParams (e.g. ftsc.table2()), got {type(params).__name__}")
         return cls(params.manifold, params.reaching)
+
+    def check_constants(self, CP) -> None:
+        """Check per-trajectory constants (rows in the ``cp`` layout) as the constructor checks its own.
+
+        The layout is ``[alpha1, beta1, p1, g1, eps, l1, l2, alpha2, beta2, p2, g2]``;
+        each row must satisfy the conditions of (24), (28), (36), and l1, l2 must be
+        the switching constants of its own alpha1, beta1, p1, g1, eps.
+        """
+        for b, row in enumerate(np.atleast_2d(CP)):
+            try:
+                m = SlidingManifold(*row[:5])
+                r = ReachingLaw(*row[7:11])
+            except (InputValueError, InputTypeError) as e:
+                raise InputValueError(f"controller_params row {b}: {e}") from None
+            la, lb = type(self)._switching(m.alpha1, m.beta1, m.p1, m.g1, m.eps)
+            if not (np.isclose(row[5], la, rtol=1e-12, atol=0) and np.isclose(row[6], lb, rtol=1e-12, atol=0)):
+                raise InputValueError(f"controller_params row {b}: the switching constants {row[5]:.6g}, {row[6]:.6g} "
+                                      f"are not those of its manifold ({la:.6g}, {lb:.6g}); build rows with "
+                                      f"{type(self).__name__}(manifold, reaching).cp")
 
     def sliding_variable(self, x1, x2):
         """``s = x2 + s_s`` of (31) / (44)."""

@@ -1,15 +1,40 @@
 """Dask backend for chunked runs (optional: ``pip install 'ftsc[distributed]'``).
 
 Chunks are submitted to an existing ``dask.distributed`` scheduler, or to a
-``LocalCluster`` started here; each worker runs the compiled batch kernel.
-Results come back as they finish and are checkpointed by the caller.
+``LocalCluster`` started here; each worker runs the compiled batch kernel on one
+thread per worker thread.  Results come back as they finish and are
+checkpointed by the caller.
+
+Faults are bounded and reported in one line (:class:`SchedulerError`, an input
+error: exit status 2 on the command line): an address that is not ``tcp://HOST:PORT``
+with a valid port is refused at once; before the Dask client is made, a probe
+connects and waits (bounded) for the scheduler's handshake, so a TCP listener
+that never replies, an HTTP server, or a port that answers with something else
+is refused instead of hanging or misreading a reply as a frame length; a
+scheduler that goes away mid-run ends the run with a message that the finished
+chunks are kept and a rerun resumes.
 """
 
 from __future__ import annotations
 
-__all__ = ["map_chunks", "require_distributed"]
+import contextlib
+import logging
+import socket
+import struct
+from urllib.parse import urlsplit
+
+from ._checks import InputValueError
+
+__all__ = ["map_chunks", "require_distributed", "SchedulerError", "parse_address", "probe_scheduler"]
 
 INSTALL_HINT = "the Dask backend needs dask.distributed: pip install 'ftsc[distributed]'"
+CONNECT_TIMEOUT_S = 5.0     # TCP connect
+HANDSHAKE_TIMEOUT_S = 10.0  # the scheduler's first bytes after accept
+_MAX_FRAME = 64 << 20       # a plausible length of the scheduler's first message
+
+
+class SchedulerError(InputValueError):
+    """The scheduler cannot be used, or went away; the message says what to do."""
 
 
 def require_distributed():
@@ -20,32 +45,134 @@ def require_distributed():
     return distributed
 
 
+def parse_address(address: str) -> tuple[str, int]:
+    """``tcp://HOST:PORT`` (or ``HOST:PORT``) -> (host, port); anything else is refused at once."""
+    if not isinstance(address, str) or not address.strip():
+        raise SchedulerError(f"--scheduler must be tcp://HOST:PORT or 'local', got {address!r}")
+    text = address.strip()
+    url = urlsplit(text if "://" in text else f"tcp://{text}")
+    if url.scheme != "tcp":
+        raise SchedulerError(f"--scheduler {address!r}: only tcp://HOST:PORT addresses are supported "
+                             f"(got scheme {url.scheme!r})")
+    try:
+        port = url.port
+    except ValueError:
+        port = -1
+    if not url.hostname or port is None or not 1 <= port <= 65535 or url.path not in ("", "/"):
+        raise SchedulerError(f"--scheduler {address!r}: expected tcp://HOST:PORT with a port in 1-65535")
+    return url.hostname, port
+
+
+def probe_scheduler(host: str, port: int, *, connect_timeout=CONNECT_TIMEOUT_S,
+                    handshake_timeout=HANDSHAKE_TIMEOUT_S) -> None:
+    """Raise :class:`SchedulerError` unless (host, port) speaks first the way a Dask scheduler does.
+
+    A Dask scheduler writes its handshake message as soon as it accepts a
+    connection: an 8-byte little-endian length, then the message.  Waiting for it
+    with a deadline tells a scheduler from a silent listener or an HTTP server
+    (which wait for a request), without the client's unbounded handshake.
+    """
+    where = f"tcp://{host}:{port}"
+    try:
+        sock = socket.create_connection((host, port), timeout=connect_timeout)
+    except socket.timeout:
+        raise SchedulerError(f"cannot reach the Dask scheduler at {where}: no answer to the TCP connect within "
+                             f"{connect_timeout:g} s") from None
+    except OSError as e:
+        raise SchedulerError(f"cannot reach the Dask scheduler at {where}: {e.strerror or e}") from None
+    with contextlib.closing(sock):
+        sock.settimeout(handshake_timeout)
+        head = b""
+        try:
+            while len(head) < 8:
+                part = sock.recv(8 - len(head))
+                if not part:
+                    raise SchedulerError(f"{where} closed the connection without a Dask handshake: "
+                                         "not a Dask scheduler")
+                head += part
+        except socket.timeout:
+            raise SchedulerError(f"{where} accepted the connection but sent no Dask handshake within "
+                                 f"{handshake_timeout:g} s: it is not a Dask scheduler (or it is stuck)") from None
+        except OSError as e:
+            raise SchedulerError(f"{where}: the connection failed during the handshake: {e.strerror or e}") from None
+    (length,) = struct.unpack("<Q", head)
+    if not 0 < length <= _MAX_FRAME:
+        shown = head.decode("latin-1").encode("unicode_escape").decode()
+        raise SchedulerError(f"{where} answered {shown!r}..., not a Dask handshake: it is not a Dask scheduler")
+
+
+def _infrastructure_errors(distributed):
+    """Exceptions that mean the scheduler, a worker or the connection failed (an error of the run itself,
+    e.g. bad input raised on a worker, or a bug, is not among them and propagates unchanged)."""
+    import asyncio
+    import concurrent.futures
+
+    errs = [OSError, TimeoutError, asyncio.TimeoutError, asyncio.CancelledError, concurrent.futures.CancelledError]
+    try:
+        from distributed.scheduler import KilledWorker
+        errs.append(KilledWorker)
+    except ImportError:  # pragma: no cover - older distributed
+        pass
+    return tuple(errs)
+
+
+@contextlib.contextmanager
+def _quiet_dask():
+    """Dask logs a lost scheduler as tracebacks; the run reports it in one line instead."""
+    loggers = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.core",
+                                              "distributed.comm", "tornado", "asyncio")]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for lg, lv in zip(loggers, levels):
+            lg.setLevel(lv)
+
+
 def map_chunks(scheduler: str, spec: dict, chunks, finished, plant, controller) -> None:
-    """Run ``run_chunk(spec, start, size, plant, controller)`` for each ``(c, start, size)``; call ``finished(c, data)``."""
+    """Run ``run_chunk(spec, start, size, plant, controller, 1)`` for each ``(c, start, size)``.
+
+    ``finished(c, data)`` is called as each chunk arrives (the caller checkpoints
+    it).  Every client-side failure becomes a :class:`SchedulerError` that says how
+    many chunks finished and that a rerun resumes.
+    """
     distributed = require_distributed()
     from .montecarlo import run_chunk
 
     if not chunks:
         return
-    cluster = None
-    if scheduler == "local":
-        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                           dashboard_address=None)
-        client = distributed.Client(cluster)
-    else:
+    local = scheduler == "local"
+    if not local:
+        host, port = parse_address(scheduler)
+        probe_scheduler(host, port)
+    cluster = client = None
+    done = 0
+    total = len(chunks)
+    with _quiet_dask():
         try:
-            client = distributed.Client(scheduler, timeout="20s")
-        except OSError as e:
-            raise ValueError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
-    try:
-        futures = {}
-        for c, start, size in chunks:
-            fut = client.submit(run_chunk, spec, start, size, plant, controller, 1,
-                                key=f"ftsc-chunk-{spec['seed']}-{c}-{start}", pure=False)
-            futures[fut] = c
-        for fut in distributed.as_completed(list(futures)):
-            finished(futures[fut], fut.result())
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+            if local:
+                cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                                   dashboard_address=None)
+                client = distributed.Client(cluster, timeout="30s")
+            else:
+                client = distributed.Client(scheduler, timeout="20s")
+            futures = {}
+            for c, start, size in chunks:
+                fut = client.submit(run_chunk, spec, start, size, plant, controller, 1,
+                                    key=f"ftsc-chunk-{spec['seed']}-{c}-{start}", pure=False)
+                futures[fut] = c
+            for fut in distributed.as_completed(list(futures)):
+                finished(futures[fut], fut.result())
+                done += 1
+        except _infrastructure_errors(distributed) as e:  # the cluster failed, not the run: one line, chunks kept
+            text = str(e).strip().splitlines()[0] if str(e).strip() else ""
+            raise SchedulerError(
+                f"the Dask run at {scheduler} failed ({type(e).__name__}: {text}); {done} of {total} chunks "
+                "finished in this run and are kept if --out was given: rerun the same command to resume") from None
+        finally:
+            for obj in (client, cluster):
+                if obj is not None:
+                    with contextlib.suppress(Exception):
+                        obj.close()

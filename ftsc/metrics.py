@@ -157,15 +157,22 @@ def observer_settling_time(result, tol=1e-2) -> float:
 
 
 def summarize(result, tol=1e-4, rel=1e-3, observer_tol=1e-2) -> dict:
-    """Every metric of a run as a JSON-able dict."""
+    """Every metric of a run as a JSON-able dict.
+
+    A run that stopped early (``status`` other than success) has no settling
+    times: they are None (a component that is 0 at the stop has not settled).
+    """
     st = settling_times(result.t, result.x1, tol)
     rst = relative_settling_times(result, rel)
+    if not result.success:
+        st = np.full(result.n, np.nan)
+        rst = np.full(result.n, np.nan)
     def lst(a):
         return [None if np.isnan(v) else float(v) for v in a]
     def num(v):
         return None if not np.isfinite(v) else float(v)
     return {
-        "status": result.status,
+        "status": str(result.status),
         "message": result.message,
         "controller": result.controller,
         "tol": float(tol),
@@ -178,7 +185,7 @@ def summarize(result, tol=1e-4, rel=1e-3, observer_tol=1e-2) -> dict:
         "energy": control_energy(result),
         "path_length": path_length(result),
         "path_length_ratio": num(path_length_ratio(result)),
-        "observer_settling_time": num(observer_settling_time(result, observer_tol)),
+        "observer_settling_time": num(observer_settling_time(result, observer_tol)) if result.success else None,
         "final_x1": result.x1[-1].tolist(),
         "final_x2": result.x2[-1].tolist(),
     }

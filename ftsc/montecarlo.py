@@ -265,7 +265,7 @@ def _resolve_controller(controller, params: FTSCParams):
 
 def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, radius: float, *, T=10.0, dt=1e-4,
                    seed=0, sphere=False, x2_radius=None, z0_radius=None, tol=1e-4, bound=None, chunk=1000,
-                   progress=sys.stderr, out=None, scheduler=None) -> MonteCarloResult:
+                   progress=sys.stderr, out=None, scheduler=None, wait=False) -> MonteCarloResult:
     """Certify a settling-time bound for ``plant`` and ``controller`` over ``n`` random initial states.
 
     Parameters
@@ -292,7 +292,8 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
         checkpointed into ``out/chunks`` beside a manifest (running again skips
         finished chunks, a corrupt chunk is recomputed, another run's folder is
         refused); ``scheduler`` is a Dask address ``tcp://host:port`` or
-        ``"local"`` (``None``: this process).
+        ``"local"`` (``None``: this process).  A folder another live run holds
+        is refused (naming its PID) unless ``wait``, which queues behind it.
 
     Returns
     -------
@@ -322,6 +323,13 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
     if not paper_law and bound is None:
         raise InputValueError(f"controller {controller.name!r} has a law of its own: give the bound to certify "
                               "(bound=...), T_c (37) is the bound of the paper's controllers")
+    if scheduler is not None and scheduler != "local":
+        from .distributed import parse_address
+        parse_address(scheduler)
+    wait = C.boolean("wait", wait)
+    n_dim = plant.n
+    C.check_memory(n * (8.0 * (5 * n_dim + 2) + 64), f"the results of n = {n:,} trajectories",
+                   "split the run into several smaller ones (e.g. with other seeds)")
     cb, cl = params.controller_bound(), params.classical_controller_bound()
     bound = cb.T_c if bound is None else C.positive_number("bound", bound)
     if T < bound:
@@ -339,7 +347,7 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
                                            delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2))
     plant.check(X1[0], X2[0], 0.0)
     controller.check(X1[0], X2[0], Z1[0], plant.eval_f0(X1[0], X2[0], 0.0))
-    store = ChunkStore(out, spec, sizes=sizes, note=prog.note) if out is not None else None
+    store = ChunkStore(out, spec, sizes=sizes, note=prog.note, wait=wait) if out is not None else None
     results: dict[int, dict] = {}
     if store is not None:
         for c in range(len(starts)):

@@ -88,14 +88,14 @@ def compute(*, dt=1e-5, T=20.0, save_every=None, progress=print, fig7_points=241
         runs[name].meta["params"] = params.to_flat()
         progress(f"      {runs[name].message} ({time.perf_counter() - t0:.1f} s)")
         if not runs[name].success:
-            raise RuntimeError(f"{name} run failed: {runs[name].message}")
+            raise ReproduceError(f"the {name} run failed: {runs[name].message} (a smaller --dt may help)")
     progress("[3/4] metrics, bounds (49)-(50) and the Fig. 7 sweep ...")
     sync, ew = runs["sync"], runs["elementwise"]
     obs_tol = observer_tolerance(params.observer.k3, dt, OBS_TOL, n=plant.n)
     ms, me = summarize(sync, TOL, REL_TOL, obs_tol), summarize(ew, TOL, REL_TOL, obs_tol)
     t_ob = observer_settling_time(sync, obs_tol)
     if not math.isfinite(t_ob):
-        raise RuntimeError(f"the observer did not settle below {obs_tol:g} within T = {T:g} s")
+        raise ReproduceError(f"the observer did not settle below {obs_tol:g} within T = {T:g} s")
     x0 = np.asarray(INITIAL_X1, float)
     # ratio persistence: from the observer's settling until the state is at 1e-3 of its start
     t_end = first_time_below(sync.t, np.abs(sync.x1).max(axis=1), 1e-3 * np.abs(x0).min())
@@ -325,6 +325,41 @@ def _report(s: dict, rows: list[dict], fmt0: str) -> str:
     return "\n".join(L)
 
 
+MIN_T = 8.0  # s: the runs must reach the arrivals of Section 4 (about 5.6 s here, 6.3 s in the paper)
+
+
+def _check_out(out: Path) -> Path:
+    """Refuse an output folder whose replacement would remove the folder we are in (or one above it)."""
+    r = out.resolve()
+    cwd = Path.cwd().resolve()
+    if r == cwd or r in cwd.parents or r == Path.home().resolve() or r == Path(r.anchor):
+        raise ReproduceError(f"--out {out} is {'the current folder' if r == cwd else 'a folder that holds it'}: "
+                             "reproduce replaces its output folder, so give a folder of its own "
+                             "(e.g. results/paper)")
+    return out
+
+
+def _lock(out: Path):
+    """Hold ``.<name>.lock`` beside the output folder: one reproduction of a folder at a time."""
+    import fcntl
+
+    path = out.parent / f".{out.name}.lock"
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as e:
+        raise ReproduceError(f"cannot write into {out.parent}: {e.strerror}") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        holder = os.pread(fd, 64, 0).decode(errors="replace").strip()
+        os.close(fd)
+        raise ReproduceError(f"{out} is being written by another reproduction (PID {holder or 'unknown'}); "
+                             "wait for it or choose another --out") from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+    return fd
+
+
 def _prepare(out: Path, force: bool) -> Path:
     if out.exists():
         if not out.is_dir():
@@ -336,12 +371,11 @@ def _prepare(out: Path, force: bool) -> Path:
                                  f"{', ...' if len(entries) > 5 else ''}); choose another --out or pass --force "
                                  "to replace the folder and everything in it")
     parent = out.parent if str(out.parent) else Path(".")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise ReproduceError(f"cannot create {parent}: {e.strerror}") from None
     if not os.access(parent, os.W_OK | os.X_OK) or (out.exists() and not os.access(out, os.W_OK | os.X_OK)):
         raise ReproduceError(f"{out if out.exists() else parent} is not writable")
+    # we hold the lock: temporary and old folders beside out are a killed run's
+    for left in list(parent.glob(f".{out.name}.tmp-*")) + list(parent.glob(f".{out.name}.old-*")):
+        shutil.rmtree(left, ignore_errors=True)
     try:
         return Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
     except OSError as e:
@@ -370,7 +404,29 @@ def reproduce(out="results/paper", *, dt=1e-5, T=20.0, formats=("png", "pdf"), f
     bad = [f for f in formats if f not in ("png", "pdf", "svg")]
     if not formats or bad:
         raise InputValueError(f"formats must be a non-empty subset of png, pdf, svg; got {','.join(formats) or 'nothing'}")
-    out = Path(out)
+    from . import _checks as C
+
+    T = C.positive_number("T", T)
+    dt = C.positive_number("dt", dt)
+    if T < MIN_T:
+        raise ReproduceError(f"--T {T:g} is too short: the runs must reach the arrivals of Section 4 (about 5.6 s "
+                             f"here, 6.3 s in the paper); use --T >= {MIN_T:g} (default 20)")
+    if not isinstance(out, (str, os.PathLike)) or not str(out):
+        raise ReproduceError(f"--out must be a folder name, got {out!r}")
+    out = _check_out(Path(out))
+    parent = out.parent if str(out.parent) else Path(".")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ReproduceError(f"cannot create {parent}: {e.strerror}") from None
+    lock = _lock(out)
+    try:
+        return _reproduce(out, lock, dt, T, formats, force, progress, fig7_points)
+    finally:
+        os.close(lock)
+
+
+def _reproduce(out, lock, dt, T, formats, force, progress, fig7_points):
     tmp = _prepare(out, force)
     try:
         summary, runs, (w, ratio) = compute(dt=dt, T=T, progress=progress, fig7_points=fig7_points)

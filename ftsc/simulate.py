@@ -11,10 +11,14 @@ Section 4 of [1].
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
+import tempfile
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -27,7 +31,7 @@ from .observer import estimator_gains
 from .params import ObserverGains
 from .plants import AffinePlant
 
-__all__ = ["simulate", "SimulationResult", "METHODS", "Status"]
+__all__ = ["simulate", "SimulationResult", "ResultFileError", "METHODS", "Status"]
 
 _FORMAT_VERSION = 1
 
@@ -92,26 +96,151 @@ class SimulationResult:
     # ----------------------------------------------------------- storage
     _ARRAYS = ("t", "x1", "x2", "z0", "z1", "u", "delta", "energy", "path_length")
 
-    def save(self, path) -> None:
-        """Save to a compressed ``.npz`` (arrays plus a JSON header; lossless, no pickles)."""
+    def save(self, path) -> Path:
+        """Save to a compressed ``.npz`` (arrays plus a JSON header; lossless, no pickles); returns the path.
+
+        ``.npz`` is appended to a name without it (as NumPy does), and the file is
+        written to a temporary name first, so an interrupted save leaves no partial file.
+        """
+        path = result_path(path)
         header = {k: getattr(self, k) for k in ("status", "message", "t_fail", "dt", "method",
                                                  "save_every", "controller", "meta")}
         header["status"] = str(self.status)
         header["format_version"] = _FORMAT_VERSION
         header["t_fail"] = None if math.isnan(self.t_fail) else self.t_fail
-        np.savez_compressed(path, header=np.array(json.dumps(header)), **{k: getattr(self, k) for k in self._ARRAYS})
+        text = json.dumps(header, allow_nan=False, default=_json_default)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez_compressed(f, header=np.array(text), **{k: getattr(self, k) for k in self._ARRAYS})
+            os.replace(tmp, path)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+        return path
 
     @classmethod
     def load(cls, path) -> "SimulationResult":
-        with np.load(path, allow_pickle=False) as z:
+        """Load a file written by :meth:`save` (``path`` with or without ``.npz``).
+
+        Every array's shape and dtype and every header field is checked before
+        anything is read into memory; a file that is not such a result, or whose
+        arrays would take more than half of this machine's memory, raises
+        :class:`ResultFileError` naming the file.
+        """
+        p = Path(path)
+        if not p.exists() and p.suffix != ".npz" and p.with_name(p.name + ".npz").exists():
+            p = p.with_name(p.name + ".npz")
+        return _load_result(cls, p)
+
+
+class ResultFileError(C.InputValueError):
+    """A file that is not a saved :class:`SimulationResult` (the message names the file and the problem)."""
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"{type(o).__name__} is not JSON-able")
+
+
+def result_path(path) -> Path:
+    """The file :meth:`SimulationResult.save` writes for ``path`` (``.npz`` appended if missing), checked."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputTypeError(f"path must be a file name, got {path!r}")
+    p = Path(path)
+    if p.suffix != ".npz":
+        p = p.with_name(p.name + ".npz")
+    if p.is_dir():
+        raise C.InputValueError(f"cannot save to {p}: it is a folder")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise C.InputValueError(f"cannot save to {p}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise C.InputValueError(f"cannot save to {p}: the folder {parent} is not writable")
+    return p
+
+
+_HEADER_TYPES = {"status": str, "message": str, "dt": (int, float), "method": str, "save_every": int,
+                 "controller": str, "meta": dict}
+
+
+def _load_result(cls, p: Path):
+    import zipfile
+
+    from numpy.lib import format as npf
+
+    def bad(why):
+        return ResultFileError(f"{p}: not a saved ftsc result ({why})")
+
+    if not p.is_file():
+        raise ResultFileError(f"{p}: no such file")
+    shapes = {}
+    try:
+        with zipfile.ZipFile(p) as zf:
+            for info in zf.infolist():
+                name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+                with zf.open(info) as f:
+                    version = npf.read_magic(f)
+                    read = npf.read_array_header_1_0 if version == (1, 0) else npf.read_array_header_2_0
+                    shape, _, dtype = read(f)
+                shapes[name] = (shape, dtype)
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as e:
+        raise bad(f"{type(e).__name__}: {e}") from None
+    need = set(cls._ARRAYS) | {"header"}
+    missing = sorted(need - set(shapes))
+    if missing:
+        raise bad(f"missing {', '.join(missing)}")
+    hshape, hdtype = shapes["header"]
+    if hshape != () or hdtype.kind != "U" or hdtype.itemsize > 64 << 20:
+        raise bad("the header is not a JSON string")
+    total = sum(int(np.prod(s)) * d.itemsize for s, d in shapes.values())
+    limit = C.memory_limit()
+    if total > limit:
+        raise bad(f"its arrays would take {total:.3g} bytes, more than {limit:.3g}")
+    N = shapes["t"][0]
+    if len(N) != 1:
+        raise bad(f"t has shape {N}")
+    N = N[0]
+    n = shapes["x1"][0][1] if len(shapes["x1"][0]) == 2 else -1
+    for k in cls._ARRAYS:
+        s, d = shapes[k]
+        want = (N,) if k in ("t", "energy", "path_length") else (N, n)
+        if s != want or d != np.float64 or n < 1:
+            raise bad(f"{k} has shape {s} and dtype {d}, expected {want} float64")
+    try:
+        with np.load(p, allow_pickle=False) as z:
             header = json.loads(str(z["header"]))
             arrays = {k: z[k] for k in cls._ARRAYS}
-        if header.get("format_version") != _FORMAT_VERSION:
-            raise C.InputValueError(f"{path}: unsupported result format {header.get('format_version')!r}")
-        header.pop("format_version")
-        header["t_fail"] = float("nan") if header["t_fail"] is None else header["t_fail"]
-        header["status"] = Status(header["status"])
-        return cls(**arrays, **header)
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as e:
+        raise bad(f"{type(e).__name__}: {e}") from None
+    if not isinstance(header, dict):
+        raise bad("the header is not a JSON object")
+    if header.get("format_version") != _FORMAT_VERSION:
+        raise bad(f"unsupported format version {header.get('format_version')!r}")
+    for k, typ in _HEADER_TYPES.items():
+        v = header.get(k)
+        if not isinstance(v, typ) or isinstance(v, bool):
+            raise bad(f"header field {k!r} is {v!r}")
+    tf = header.get("t_fail")
+    if tf is not None and (not isinstance(tf, (int, float)) or isinstance(tf, bool)):
+        raise bad(f"header field 't_fail' is {tf!r}")
+    try:
+        status = Status(header["status"])
+    except ValueError:
+        raise bad(f"unknown status {header['status']!r}") from None
+    if header["method"] not in METHODS or header["save_every"] < 1 or not header["dt"] > 0:
+        raise bad(f"method {header['method']!r}, save_every {header['save_every']!r}, dt {header['dt']!r}")
+    header.pop("format_version")
+    header["t_fail"] = float("nan") if tf is None else float(tf)
+    header["status"] = status
+    extra = set(header) - set(_HEADER_TYPES) - {"t_fail", "status"}
+    if extra:
+        raise bad(f"unknown header fields {sorted(extra)}")
+    return cls(**arrays, **header)
 
 
 def resolve_loop(plant, controller, observer):

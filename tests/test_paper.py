@@ -65,7 +65,7 @@ def test_second_run_replaces_in_place_with_identical_numbers(reduced, tmp_path):
     for k in ("sync_settling_instant", "energy_sync", "energy_elementwise", "T_c", "elementwise_settling_instants"):
         assert again[k] == summary[k]
     assert not (out / "fig1_states.pdf").exists()  # the old folder was replaced, not merged
-    assert not [p for p in out.parent.iterdir() if p.name.startswith(".paper.")]  # no temporary left
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".paper.") and p.name != ".paper.lock"]  # no temporary left
 
 
 def _hand_summary():
@@ -102,13 +102,13 @@ def test_verdicts_claims_that_do_not_hold():
 def test_refuses_foreign_folder(tmp_path):
     (tmp_path / "thesis.tex").write_text("precious")
     with pytest.raises(ReproduceError, match="not a previous reproduction.*--force"):
-        reproduce(tmp_path, dt=1e-3, T=1.0, progress=lambda *a: None)
+        reproduce(tmp_path, dt=1e-3, T=8.0, progress=lambda *a: None)
     assert (tmp_path / "thesis.tex").read_text() == "precious"
 
 
 def test_cli_foreign_folder_exit_2(tmp_path, capsys):
     (tmp_path / "notes.txt").write_text("x")
-    assert main(["reproduce", "--out", str(tmp_path), "--dt", "1e-3", "--T", "1"]) == 2
+    assert main(["reproduce", "--out", str(tmp_path), "--dt", "1e-3", "--T", "8"]) == 2
     assert "--force" in capsys.readouterr().err
 
 
@@ -119,7 +119,7 @@ def test_unwritable_parent(tmp_path):
     ro.chmod(0o500)
     try:
         with pytest.raises(ReproduceError, match="not writable|cannot"):
-            reproduce(ro / "out", dt=1e-3, T=1.0, progress=lambda *a: None)
+            reproduce(ro / "out", dt=1e-3, T=8.0, progress=lambda *a: None)
     finally:
         ro.chmod(0o700)
 
@@ -128,9 +128,9 @@ def test_output_path_is_a_file(tmp_path):
     f = tmp_path / "file"
     f.write_text("x")
     with pytest.raises(ReproduceError, match="not a folder"):
-        reproduce(f, dt=1e-3, T=1.0, progress=lambda *a: None)
+        reproduce(f, dt=1e-3, T=8.0, progress=lambda *a: None)
     with pytest.raises(ReproduceError, match="cannot create"):
-        reproduce(f / "sub" / "out", dt=1e-3, T=1.0, progress=lambda *a: None)
+        reproduce(f / "sub" / "out", dt=1e-3, T=8.0, progress=lambda *a: None)
 
 
 def test_bad_formats(tmp_path):
@@ -145,14 +145,14 @@ def test_interrupted_run_leaves_no_report(tmp_path, monkeypatch):
         raise KeyboardInterrupt
     monkeypatch.setattr(paper, "verdicts", boom)
     with pytest.raises(KeyboardInterrupt):
-        reproduce(tmp_path / "out", dt=1e-3, T=2.0, progress=lambda *a: None, fig7_points=11)
+        reproduce(tmp_path / "out", dt=1e-3, T=8.0, progress=lambda *a: None, fig7_points=11)
     assert not (tmp_path / "out").exists()
-    assert list(tmp_path.iterdir()) == []
+    assert [p.name for p in tmp_path.iterdir()] == [".out.lock"]   # no temporary folder left
 
 
 def test_unwritable_location_even_for_root():
     with pytest.raises(ReproduceError, match="cannot create|not writable|cannot write"):
-        reproduce("/proc/ftsc-no-such-dir/out", dt=1e-3, T=1.0, progress=lambda *a: None)
+        reproduce("/proc/ftsc-no-such-dir/out", dt=1e-3, T=8.0, progress=lambda *a: None)
 
 
 def test_report_table_rows_have_four_cells(reduced):
