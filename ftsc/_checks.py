@@ -60,19 +60,32 @@ def first_bad(ok, *arrays):
     return [float(np.broadcast_to(np.asarray(a, float), shape)[i]) for a in arrays]
 
 
+def short(value, limit: int = 80) -> str:
+    """A one-line repr of ``value``, cut to ``limit`` characters."""
+    if isinstance(value, np.ndarray):
+        text = np.array2string(value, precision=6, threshold=6, max_line_width=10**6)
+    else:
+        text = repr(value)
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _float_array(name: str, value, what: str = "a real number") -> np.ndarray:
     if isinstance(value, (bool, np.bool_, str, bytes)):
-        raise InputTypeError(f"{name} must be {what}, got {value!r}")
+        raise InputTypeError(f"{name} must be {what}, got {short(value)}")
     try:
-        complex_ = np.iscomplexobj(value)
-    except (TypeError, ValueError):
-        complex_ = False
-    if complex_:
-        raise InputTypeError(f"{name} must be {what}, got a complex value {value!r}")
+        raw = np.asarray(value)
+    except (TypeError, ValueError, OverflowError):
+        raise InputTypeError(f"{name} must be {what}, got {short(value)}") from None
+    if np.iscomplexobj(raw) or (raw.dtype == object and any(isinstance(v, complex) for v in raw.flat)):
+        raise InputTypeError(f"{name} must be {what}, got a complex value {short(value)}")
+    if raw.dtype == bool or (raw.dtype == object and any(isinstance(v, (bool, np.bool_, str, bytes))
+                                                         for v in raw.flat)):
+        raise InputTypeError(f"{name} must be {what}, got {short(value)}")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
-        raise InputTypeError(f"{name} must be {what}, got {value!r}") from None
+        raise InputTypeError(f"{name} must be {what}, got {short(value)}") from None
     if arr.dtype == object:  # pragma: no cover - asarray(dtype=float) never gives object
         raise InputTypeError(f"{name} must be {what}, got {value!r}")
     return arr
@@ -166,7 +179,7 @@ def vector(name: str, value, n: int, what: str = "") -> np.ndarray:
         raise InputValueError(f"{name} must have shape ({n},){what}, got shape {arr.shape}")
     bad = first_bad(np.isfinite(arr), arr)
     if bad is not None:
-        raise InputValueError(f"{name} must be finite, got {name} = {arr.tolist()}")
+        raise InputValueError(f"{name} must be finite, got {name} = {short(arr)}")
     return np.ascontiguousarray(arr)
 
 

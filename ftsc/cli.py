@@ -136,8 +136,8 @@ def _cmd_bounds(args) -> int:
 
 
 def _vector(text):
-    parts = [p for p in str(text).replace(" ", "").split(",") if p != ""]
-    if not parts:
+    parts = str(text).replace(" ", "").split(",")
+    if not str(text).strip() or any(p == "" for p in parts):
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}")
     try:
         return [parse_number(p) for p in parts]
@@ -343,8 +343,8 @@ def _cmd_montecarlo(args) -> int:
         raise UsageError(f"--dt {args.dt:g} must not exceed --T {args.T:g}")
     if (args.radius is None) == (args.sweep is None):
         raise UsageError("give exactly one of --radius R or --sweep R1,R2,...")
-    if args.sweep and min(args.sweep) <= 0:
-        raise UsageError(f"--sweep radii must be > 0, got {args.sweep}")
+    if args.sweep and not all(math.isfinite(r) and r > 0 for r in args.sweep):
+        raise UsageError(f"--sweep radii must be finite and > 0, got {args.sweep}")
     quiet = args.json and not args.progress
     progress = None if quiet else sys.stderr
     if args.scheduler is not None:

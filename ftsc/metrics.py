@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from ._checks import InputTypeError, InputValueError
+
 __all__ = [
     "settling_times",
     "first_time_below",
@@ -35,7 +37,7 @@ __all__ = [
 def _check_tol(tol):
     tol = np.asarray(tol, dtype=float)
     if not np.all(np.isfinite(tol)) or np.any(tol <= 0):
-        raise ValueError(f"tol must be finite and > 0, got {tol}")
+        raise InputValueError(f"tol must be finite and > 0, got {tol}")
     return tol
 
 
@@ -75,7 +77,7 @@ def relative_settling_times(result, r=1e-3, t_ref=None) -> np.ndarray:
     defaults to :func:`default_reference_time`.
     """
     if not (0 < r < 1):
-        raise ValueError(f"relative tolerance r must satisfy 0 < r < 1, got {r}")
+        raise InputValueError(f"relative tolerance r must satisfy 0 < r < 1, got {r}")
     if t_ref is None:
         t_ref = default_reference_time(result)
     k = int(np.searchsorted(result.t, t_ref))
@@ -125,7 +127,7 @@ def ratio_persistence_deviation(result, t_start, t_end) -> float:
     kb = int(np.searchsorted(result.t, t_end, side="right"))
     X = result.x1[ka:kb]
     if X.shape[0] == 0:
-        raise ValueError(f"window [{t_start}, {t_end}] holds no saved sample")
+        raise InputValueError(f"window [{t_start}, {t_end}] holds no saved sample")
     idx = [i for i in range(result.n) if X[0, i] != 0]
     worst = 0.0
     for a in idx:

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from ._checks import InputTypeError, InputValueError
 from ._jit import njit_leaf
 from .params import ObserverGains
 
@@ -48,8 +49,6 @@ class IdealEstimate:
 
 def estimator_gains(observer):
     """``[k1, k2, k3, lam]`` for :class:`ObserverGains`, None for :class:`IdealEstimate`; else a clear error."""
-    from ._checks import InputTypeError
-
     if isinstance(observer, IdealEstimate):
         return None
     if isinstance(observer, ObserverGains):
@@ -104,11 +103,16 @@ def observer_rhs(z0, z1, x2, known, gains: ObserverGains):
     ----------
     (13) of [1], in the output-error form (erratum 1 in docs/errata.md).
     """
-    arrs = [np.ascontiguousarray(a, dtype=float) for a in (z0, z1, x2, known)]
+    from ._checks import real
+
+    arrs = [np.ascontiguousarray(real(nm, a), dtype=float) for nm, a in zip(("z0", "z1", "x2", "known"),
+                                                                          (z0, z1, x2, known))]
     n = arrs[0].shape
     for name, a in zip(("z0", "z1", "x2", "known"), arrs):
         if a.ndim != 1 or a.shape != n:
-            raise ValueError(f"{name} must have shape {n}, got {a.shape}")
+            raise InputValueError(f"{name} must have shape {n}, got {a.shape}")
+    if not isinstance(gains, ObserverGains):
+        raise InputTypeError(f"gains must be ObserverGains, got {gains!r}")
     dz0 = np.empty(n)
     dz1 = np.empty(n)
     _observer_rhs(*arrs, observer_gains_array(gains), dz0, dz1)

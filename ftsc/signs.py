@@ -25,6 +25,8 @@ import math
 
 import numpy as np
 
+from ._checks import InputTypeError, InputValueError
+
 from ._jit import njit_leaf
 
 __all__ = ["sign_c", "sig_c", "sign_n", "sig_n"]
@@ -140,20 +142,20 @@ def _sig_n_rows(x, a, out):
 
 
 def _as_float_array(x, name: str) -> np.ndarray:
-    arr = np.asarray(x, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite; got non-finite entries in {arr!r}")
-    return arr
+    from ._checks import real
+
+    return real(name, x)
 
 
 def _check_exponent(a, name: str = "a") -> float:
-    try:
-        a = float(a)
-    except (TypeError, ValueError):
-        raise TypeError(f"exponent {name} must be a real number, got {a!r}") from None
-    if not np.isfinite(a) or a < 0.0:
-        raise ValueError(f"exponent {name} must be finite and >= 0, got {a!r}")
-    return a
+    from ._checks import real
+
+    arr = real(f"exponent {name}", a)
+    if arr.ndim != 0:
+        raise InputTypeError(f"exponent {name} must be a real number, got an array of shape {arr.shape}")
+    if float(arr) < 0.0:
+        raise InputValueError(f"exponent {name} must be finite and >= 0, got {a!r}")
+    return float(arr)
 
 
 def sign_c(x) -> np.ndarray:
@@ -192,7 +194,7 @@ def sig_c(x, a) -> np.ndarray:
 
 def _rows(arr: np.ndarray) -> np.ndarray:
     if arr.ndim == 0:
-        raise ValueError("sign_n/sig_n need a vector (components on the last axis), got a scalar")
+        raise InputValueError("sign_n/sig_n need a vector (components on the last axis), got a scalar")
     return np.ascontiguousarray(arr).reshape(-1, arr.shape[-1])
 
 

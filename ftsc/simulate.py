@@ -152,6 +152,8 @@ def result_path(path) -> Path:
     if not isinstance(path, (str, os.PathLike)):
         raise InputTypeError(f"path must be a file name, got {path!r}")
     p = Path(path)
+    if p.is_dir():
+        raise C.InputValueError(f"cannot save to {p}: it is a folder (give a file name, e.g. {p / 'run.npz'})")
     if p.suffix != ".npz":
         p = p.with_name(p.name + ".npz")
     if p.is_dir():
@@ -159,8 +161,12 @@ def result_path(path) -> Path:
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise C.InputValueError(f"cannot save to {p}: the folder {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise C.InputValueError(f"cannot save to {p}: the folder {parent} is not writable")
+    try:  # the real test of writability (os.access says yes to root, even on /proc)
+        fd, probe = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".probe", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise C.InputValueError(f"cannot save to {p}: {e.strerror or e}") from None
     return p
 
 
