@@ -21,14 +21,18 @@ def _cache_dir() -> Path:
     Numba checks only the timestamp of the file that defines a cached function,
     not of the functions it calls from other modules, so after an edit to (say)
     a control law the cached simulator loop would still run the old law.  Keying
-    the whole cache on ftsc's sources rules that out.  Caches of other versions
+    the whole cache on the sources of ftsc's modules with compiled code (those
+    that use njit) rules that out.  Caches of other versions
     untouched for a week are removed.
     """
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
     for p in sorted(here.glob("*.py")):
+        src = p.read_bytes()
+        if b"njit" not in src:  # a module with no compiled code cannot change a cached loop
+            continue
         h.update(p.name.encode())
-        h.update(p.read_bytes())
+        h.update(src)
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftsc"
     current = base / f"numba-{numba.__version__}-{h.hexdigest()[:16]}"
     if base.is_dir():

@@ -546,7 +546,7 @@ many_builtin = njit(nogil=True)(_clone(_many_source, "builtin", LOOP=loop_builti
 
 
 def _function_identity(fn) -> str | None:
-    """A string that changes whenever the function's behaviour may: module, qualname, source, closure.
+    """A string that changes whenever the function's behaviour may: file, qualname, source, closure.
 
     The source of the defining module is included too, so an edit to a helper
     the function calls (in the same file) gives a new identity.  None when no
@@ -555,7 +555,9 @@ def _function_identity(fn) -> str | None:
     """
     py = getattr(fn, "py_func", fn)
     h = hashlib.sha256()
-    h.update(f"{getattr(py, '__module__', '?')}.{getattr(py, '__qualname__', '?')}".encode())
+    # the defining file, not the module name: a plant file imported as a module and run as a script
+    # (__main__) is one identity, so it is compiled once for both
+    h.update(str(getattr(py, "__qualname__", "?")).encode())
     try:
         h.update(inspect.getsource(py).encode())
     except (OSError, TypeError):
@@ -563,8 +565,11 @@ def _function_identity(fn) -> str | None:
     try:
         path = inspect.getsourcefile(py)
         if path and os.path.isfile(path):
+            h.update(os.path.abspath(path).encode())
             with open(path, "rb") as f:
                 h.update(f.read())
+        else:
+            h.update(str(path).encode())
     except (OSError, TypeError):
         pass
     code = getattr(py, "__code__", None)

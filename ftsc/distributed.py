@@ -63,8 +63,7 @@ def parse_address(address: str) -> tuple[str, int]:
     return url.hostname, port
 
 
-def probe_scheduler(host: str, port: int, *, connect_timeout=CONNECT_TIMEOUT_S,
-                    handshake_timeout=HANDSHAKE_TIMEOUT_S) -> None:
+def probe_scheduler(host: str, port: int, *, connect_timeout=None, handshake_timeout=None) -> None:
     """Raise :class:`SchedulerError` unless (host, port) speaks first the way a Dask scheduler does.
 
     A Dask scheduler writes its handshake message as soon as it accepts a
@@ -73,6 +72,8 @@ def probe_scheduler(host: str, port: int, *, connect_timeout=CONNECT_TIMEOUT_S,
     (which wait for a request), without the client's unbounded handshake.
     """
     where = f"tcp://{host}:{port}"
+    connect_timeout = CONNECT_TIMEOUT_S if connect_timeout is None else connect_timeout
+    handshake_timeout = HANDSHAKE_TIMEOUT_S if handshake_timeout is None else handshake_timeout
     try:
         sock = socket.create_connection((host, port), timeout=connect_timeout)
     except socket.timeout:

@@ -143,12 +143,9 @@ def dask_cluster():
         yield addr
     finally:
         for p in reversed(procs):
-            p.terminate()
+            p.kill()      # a test cluster: no graceful shutdown needed
         for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
+            p.wait(timeout=20)
 
 
 def test_dask_cluster_gives_identical_results(dask_cluster, reference, tmp_path):

@@ -323,18 +323,20 @@ def test_scheduler_that_is_not_dask_is_refused_in_bounded_time(mode, msg, monkey
         srv.close()
 
 
-def test_http_server_as_scheduler_is_refused_not_hung():
+def test_http_server_as_scheduler_is_refused_not_hung(monkeypatch):
+    from ftsc import distributed as dist
+
+    monkeypatch.setattr(dist, "HANDSHAKE_TIMEOUT_S", 2.0)
     port = _free_port()
     http = subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         _wait_port(port)
         t0 = time.time()
-        r = subprocess.run([sys.executable, "-m", "ftsc.cli", "montecarlo", "--n", "4", "--radius", "1", "--T", "2",
-                            "--dt", "1e-3", "--bound", "2", "--scheduler", f"tcp://127.0.0.1:{port}"],
-                           capture_output=True, text=True, timeout=120)
-        assert r.returncode == 2 and "sent no Dask handshake" in r.stderr and "Traceback" not in r.stderr
-        assert time.time() - t0 < 60
+        rc, err, exc = fuzz_corpus.run_cli(["montecarlo", "--n", "4", "--radius", "1", "--T", "2", "--dt", "1e-3",
+                                            "--bound", "2", "--scheduler", f"tcp://127.0.0.1:{port}"])
+        assert exc is None and rc == 2 and "sent no Dask handshake within 2 s" in err, err
+        assert time.time() - t0 < 30
     finally:
         http.terminate()
         http.wait()

@@ -2,7 +2,6 @@
 
 import math
 
-import numba
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -135,66 +134,33 @@ def test_python_plant_runs_same_loop_as_compiled():
     np.testing.assert_allclose(b.u, a.u, rtol=1e-12, atol=1e-12)
 
 
-@numba.njit(cache=True)
-def _arm_f0(x1, x2, t, p, out):
-    # two-link planar arm, point masses at the link ends: M(q) q'' + C(q, q') q' + g(q) = tau
-    m1, m2, l1, l2, grav = p[0], p[1], p[2], p[3], p[4]
-    c2 = math.cos(x1[1])
-    s2 = math.sin(x1[1])
-    M11 = (m1 + m2) * l1 * l1 + m2 * l2 * l2 + 2 * m2 * l1 * l2 * c2
-    M12 = m2 * l2 * l2 + m2 * l1 * l2 * c2
-    M22 = m2 * l2 * l2
-    h = m2 * l1 * l2 * s2
-    b1 = -h * (2 * x2[0] * x2[1] + x2[1] * x2[1]) + (m1 + m2) * grav * l1 * math.cos(x1[0]) \
-        + m2 * grav * l2 * math.cos(x1[0] + x1[1])
-    b2 = h * x2[0] * x2[0] + m2 * grav * l2 * math.cos(x1[0] + x1[1])
-    det = M11 * M22 - M12 * M12
-    out[0] = -(M22 * b1 - M12 * b2) / det
-    out[1] = -(-M12 * b1 + M11 * b2) / det
+def _example_arm():
+    import importlib.util
+    from pathlib import Path
 
-
-@numba.njit(cache=True)
-def _arm_G0(x1, x2, t, p, out):
-    m1, m2, l1, l2 = p[0], p[1], p[2], p[3]
-    c2 = math.cos(x1[1])
-    M11 = (m1 + m2) * l1 * l1 + m2 * l2 * l2 + 2 * m2 * l1 * l2 * c2
-    M12 = m2 * l2 * l2 + m2 * l1 * l2 * c2
-    M22 = m2 * l2 * l2
-    det = M11 * M22 - M12 * M12
-    out[0, 0] = M22 / det
-    out[0, 1] = -M12 / det
-    out[1, 0] = -M12 / det
-    out[1, 1] = M11 / det
-
-
-@numba.njit(cache=True)
-def _arm_dist(t, p, out):
-    out[0] = 0.5 * math.sin(0.5 * t)
-    out[1] = 0.3
+    path = Path(__file__).resolve().parents[1] / "examples" / "own_plant_arm.py"
+    spec = importlib.util.spec_from_file_location("own_plant_arm", path)
+    mod = importlib.util.module_from_spec(spec)
+    import sys
+    sys.modules["own_plant_arm"] = mod
+    spec.loader.exec_module(mod)
+    return mod.arm_plant()
 
 
 def test_user_nonlinear_compiled_plant_two_link_arm():
-    prm = np.array([1.0, 0.8, 0.5, 0.4, 9.81])
-    arm = AffinePlant(2, _arm_f0, _arm_G0, _arm_dist, prm, prm, np.zeros(1), delta_bound=0.25, name="arm")
-    assert arm.compiled
+    # the README's two-link arm: G0 = M(q)^-1, gravity and Coriolis in f0, a torque disturbance M(q)^-1 tau_d(t)
+    arm = _example_arm()
+    assert arm.compiled and arm.disturbance_takes_state
     r = simulate(arm, SYNC, OBS, [0.8, -0.5], [0.0, 0.0], T=10.0, dt=1e-4, save_every=10)
     assert r.success
     st = relative_settling_times(r, 1e-3)
     assert np.all(st < 10) and sync_spread(st) <= 10 * r.dt * r.save_every
 
 
-@numba.njit(cache=True)
-def _fading_G0(x1, x2, t, p, out):
-    g = max(0.0, 1.0 - t)
-    for i in range(out.shape[0]):
-        for j in range(out.shape[1]):
-            out[i, j] = g if i == j else 0.0
-
-
 def test_singular_G0_stops_with_status():
-    base = table2_plant()
-    plant = AffinePlant(3, base.f0, _fading_G0, base.disturbance, base.f0_params, np.zeros(1),
-                        base.disturbance_params)
+    def fading_G0(x1, x2, t):
+        return np.eye(3) * max(0.0, 1.0 - t)
+    plant = AffinePlant.from_functions(3, lambda x1, x2, t: 5.0 * x1, fading_G0, table2_plant().eval_disturbance)
     r = simulate(plant, SYNC, OBS, [1, 2, 3], [0, 0, 0], T=3.0, dt=1e-3)
     assert r.status == "singular_G0"
     assert r.t_fail == pytest.approx(1.0, abs=2e-3)
