@@ -138,7 +138,8 @@ def polyakov_bound(alpha, beta, p, g, chi=1.0):
     Lemma 1 of [5]; used in (50) of [1].
     """
     alpha, beta, p, g, chi = _check_lyapunov_args(alpha, beta, p, g, chi, "Polyakov's bound")
-    val = 1.0 / (alpha**chi * (1.0 - p * chi)) + 1.0 / (beta**chi * (g * chi - 1.0))
+    with np.errstate(over="ignore", divide="ignore"):  # a bound beyond 1e308 is inf, not a warning
+        val = 1.0 / (alpha**chi * (1.0 - p * chi)) + 1.0 / (beta**chi * (g * chi - 1.0))
     return _out(val)
 
 

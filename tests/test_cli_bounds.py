@@ -41,3 +41,14 @@ def test_bounds_invalid_exit_2_no_traceback(argv, msg):
     assert msg in r.stderr
     assert "Traceback" not in r.stderr
     assert r.stdout == ""
+
+
+def test_bounds_json_stays_strict_when_a_bound_overflows(capsys):
+    assert main(["bounds", "--json", "--alpha1", "1e-300"]) == 0
+    text = capsys.readouterr().out
+    assert "Infinity" not in text and "NaN" not in text
+    s = json.loads(text)                       # strict JSON: a non-finite bound is null, and said so
+    assert s["T_c_classical"] > 1e299 or s["T_c_classical"] is None
+    main(["bounds", "--json", "--alpha1", "1e-320"])
+    s = json.loads(capsys.readouterr().out)
+    assert s["non_finite"]["keys"] and all(s[k] is None for k in s["non_finite"]["keys"])
