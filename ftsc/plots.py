@@ -150,156 +150,197 @@ def plot_states(sync, ew, t_max=None):
     return fig
 
 
-def _arrival_inset(ax, res, times, level):
-    finite = [t for t in times if np.isfinite(t)]
-    if not finite:
-        return
-    lo, hi = min(finite), max(finite)
-    pad = max(0.05 * (hi - lo), 0.02)
-    ins = ax.inset_axes([0.66, 0.3, 0.32, 0.55])
-    k = (res.t >= lo - pad) & (res.t <= hi + pad)
-    for i in range(res.n):
-        ins.plot(res.t[k], np.abs(res.x1[k, i]), color=_c(i), lw=1)
-    ins.axhline(level, color="k", ls=":", lw=0.8)
-    ins.set_ylim(0, 3 * level)
-    ins.set_xlim(lo - pad, hi + pad)
-    ins.set_title(f"zoom: arrival at the {level:g} level", fontsize=7, pad=12)
-    ins.tick_params(labelsize=6)
-    ins.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
+def _rel_arrivals(res, rel):
+    from .metrics import relative_settling_times
+
+    return relative_settling_times(res, rel)
 
 
-def plot_abs_states(sync, ew, tol=1e-4, t_max=None):
-    """Fig. 2: |x1,j| on a log scale with a zoom around the arrival instants at ``tol``."""
+def plot_abs_states(sync, ew, tol=1e-4, t_max=None, rel=1e-3):
+    """Fig. 2: |x1,j(t)| / |x1,j(0)| on a log scale; each axis's arrival at a tolerance relative to its size.
+
+    Ratio-persistent components shrink in fixed ratio, so they cross levels
+    relative to their size together; the legend gives those arrivals (at
+    ``rel`` |x1,j(t_ref)|, see :func:`ftsc.metrics.relative_settling_times`) and
+    the absolute ones at ``tol``.  The synchronized panel zooms on its common
+    arrival; the element-wise arrivals are apart, marked on the main axis.
+    """
+    _need_pair(sync, ew, "Fig. 2")
     fig, axes = plt.subplots(2, 1, figsize=(9, 7.5), sharex=True, constrained_layout=True)
-    for ax, res, label in ((axes[0], sync, SYNC_LABEL), (axes[1], ew, EW_LABEL)):
+    for ax, res, label, zoom in ((axes[0], sync, SYNC_LABEL, True), (axes[1], ew, EW_LABEL, False)):
         st = res.settling_times(tol)
+        rt = _rel_arrivals(res, rel)
         k = _thin(res)
+        x0 = np.where(np.abs(res.x1[0]) > 0, np.abs(res.x1[0]), 1.0)
         for i in range(res.n):
-            ax.semilogy(res.t[k], np.maximum(np.abs(res.x1[k, i]), 1e-16), color=_c(i),
-                        label=f"$|x_{{1,{i + 1}}}|$ (arrives {st[i]:.3f} s)")
-        ax.axhline(tol, color="k", ls=":", lw=0.8, label=f"level {tol:g}")
-        ax.set_ylim(1e-10, None)
-        ax.set_ylabel("$|x_{1,j}|$")
+            ax.semilogy(res.t[k], np.maximum(np.abs(res.x1[k, i]) / x0[i], 1e-16), color=_c(i),
+                        ls=_STYLES[i % len(_STYLES)], lw=2.6 - 0.6 * (i % 3),   # curves on top of each other show
+                        label=f"$x_{{1,{i + 1}}}$: arrives {rt[i]:.3f} s (relative), {st[i]:.3f} s (at {tol:g})")
+            if not zoom and np.isfinite(rt[i]):   # a tick at the bottom marks each separate arrival
+                ax.axvline(rt[i], ymin=0.0, ymax=0.12, color=_c(i), lw=2.5)
+        ax.set_ylim(1e-12, 3)
+        ax.set_ylabel(r"$|x_{1,j}(t)|\,/\,|x_{1,j}(0)|$ (dimensionless)")
         ax.set_title(label)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(loc="lower left", fontsize=8)
-        _arrival_inset(ax, res, st, tol)
+        ax.legend(loc="lower left" if zoom else "upper right", fontsize=7.5)
+        fin = rt[np.isfinite(rt)]
+        if zoom and fin.size:
+            lo, hi = float(fin.min()), float(fin.max())
+            pad = max(0.03, 2 * (hi - lo))
+            ins = ax.inset_axes([0.62, 0.45, 0.35, 0.5])
+            kk = (res.t >= lo - pad) & (res.t <= hi + pad)
+            ref = np.abs(res.x1[np.searchsorted(res.t, 0.5 * np.nanmin(st))])
+            for i in range(res.n):
+                ins.semilogy(res.t[kk], np.maximum(np.abs(res.x1[kk, i]) / ref[i], 1e-16), color=_c(i), lw=1)
+            ins.axhline(rel, color="k", ls=":", lw=0.8)
+            ins.set_xlim(lo - pad, hi + pad)
+            ins.set_ylim(rel / 30, rel * 30)
+            ins.set_title(f"zoom: crossing {rel:g} of their size, {lo:.3f}-{hi:.3f} s", fontsize=7)
+            ins.tick_params(labelsize=6)
     axes[1].set_xlabel("time t (s)")
     if t_max is not None:
         axes[0].set_xlim(0, t_max)
-    fig.suptitle("Fig. 2 - $|x_{1,j}|$, log scale")
+    fig.suptitle("Fig. 2 - $|x_{1,j}|$ relative to its initial size, log scale")
     return fig
 
 
 def plot_inputs(sync, ew, t_max=None):
-    """Fig. 3: control inputs under both controllers."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, constrained_layout=True)
+    """Fig. 3: control inputs under both controllers, on one arcsinh scale (no kinks it would invent)."""
+    _need_pair(sync, ew, "Fig. 3")
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, sharey=True, constrained_layout=True)
     for ax, res, label in ((axes[0], sync, SYNC_LABEL), (axes[1], ew, EW_LABEL)):
         k = _thin(res)
         for i in range(res.n):
             ax.plot(res.t[k], res.u[k, i], color=_c(i), label=f"$u_{{{i + 1}}}$")
         ax.set_ylabel("u (input units)")
         ax.set_title(label)
-        ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_yscale("asinh", linear_width=1.0)
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right", fontsize=8)
+    umax = max(float(np.nanmax(np.abs(r.u))) for r in (sync, ew))
+    top = int(np.ceil(np.log10(max(umax, 1.0))))
+    ticks = [0.0] + [s_ * 10.0 ** e for e in range(0, top + 1) for s_ in (-1, 1)]
+    axes[0].set_yticks(sorted(ticks), [f"{v:g}" for v in sorted(ticks)])
     axes[1].set_xlabel("time t (s)")
     if t_max is not None:
         axes[0].set_xlim(0, t_max)
-    fig.suptitle("Fig. 3 - control inputs (symmetric log scale)")
+    fig.suptitle("Fig. 3 - control inputs (arcsinh scale: linear within |u| < 1, logarithmic beyond, smooth between)")
     return fig
 
 
 def plot_energy_and_ratios(sync, ew, t_ob=None, t_end=None, t_max=None):
-    """Fig. 4: top, control energy E(t) of both; bottom, ratios x1,k/x1,j (sync) with T_ob marked."""
+    """Fig. 4: top, control energy E(t) of both on a log time axis; bottom, drift of the ratios x1,k/x1,j (sync).
+
+    The energy gap opens in the first fraction of a second, so time is
+    logarithmic there.  The ratios are shown as their relative change (%) from
+    their value at t_ob, the measured settling time of the observer.
+    """
+    _need_pair(sync, ew, "Fig. 4")
     fig, axes = plt.subplots(2, 1, figsize=(9, 7.5), constrained_layout=True)
     ax = axes[0]
-    ks, ke = _thin(sync), _thin(ew)
-    ax.plot(sync.t[ks], sync.energy[ks], color="tab:blue", label=f"$E$, {SYNC_LABEL}: {sync.energy[-1]:.1f}")
-    ax.plot(ew.t[ke], ew.energy[ke], color="tab:red", ls="--", label=f"$\\bar E$, {EW_LABEL}: {ew.energy[-1]:.1f}")
-    ax.set_xlabel("time t (s)")
+    for res, color, ls, lab in ((sync, "tab:blue", "-", f"$E$, {SYNC_LABEL}: {sync.energy[-1]:.1f}"),
+                                (ew, "tab:red", "--", f"$\\bar E$, {EW_LABEL}: {ew.energy[-1]:.1f}")):
+        k = np.unique(np.geomspace(1, len(res.t) - 1, 4000).astype(int))   # even on the logarithmic axis
+        ax.semilogx(res.t[k], res.energy[k], color=color, ls=ls, label=lab)
+    ax.set_xlabel("time t (s, logarithmic)")
     ax.set_ylabel(r"$\sum_i \int_0^t u_i^2\,d\tau$")
     ax.set_title("control energy")
-    ax.grid(alpha=0.3)
+    ax.grid(alpha=0.3, which="both")
     ax.legend(loc="lower right", fontsize=8)
-    if t_max is not None:
-        ax.set_xlim(0, t_max)
+    ax.set_xlim(sync.t[1], t_max if t_max is not None else sync.t[-1])
     ax = axes[1]
     t_end = sync.t[-1] if t_end is None else t_end
+    t0 = t_ob if t_ob is not None and np.isfinite(t_ob) else 0.0
     k = np.zeros(len(sync.t), bool)
     k[_thin(sync)] = True
     k &= sync.t <= t_end
+    j0 = min(int(np.searchsorted(sync.t, t0)), len(sync.t) - 1)
+    after = k & (sync.t >= t0)
+    hi = 0.0
     for c, (a, b) in enumerate(itertools.combinations(range(sync.n), 2)):
         with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = sync.x1[k, a] / sync.x1[k, b]
-        ax.plot(sync.t[k], ratio, color=_c(c), label=f"$x_{{1,{a + 1}}}/x_{{1,{b + 1}}}$")
+            ratio = sync.x1[:, a] / sync.x1[:, b]
+            drift = 100.0 * (ratio / ratio[j0] - 1.0)
+        ax.plot(sync.t[k], drift[k], color=_c(c), label=f"$x_{{1,{a + 1}}}/x_{{1,{b + 1}}}$")
+        if after.any():
+            hi = max(hi, float(np.nanmax(np.abs(drift[after]))))
     if t_ob is not None and np.isfinite(t_ob):
-        ax.axvline(t_ob, color="k", ls=":", label=f"observer settled, {t_ob:.3f} s")
+        ax.axvline(t_ob, color="k", ls=":", label=f"$t_{{ob}}$ (observer settled, measured): {t_ob:.3f} s")
+    lim = 1.5 * hi if hi > 0 else 1.0
+    ax.set_ylim(-lim, lim)
+    ax.set_xlim(0, t_end)
     ax.set_xlabel("time t (s)")
-    ax.set_ylabel("ratio")
-    ax.set_title(f"{SYNC_LABEL}: state ratios (until the state reaches ~1e-3 of its start)")
+    ax.set_ylabel("change of the ratio since $t_{ob}$ (%)")
+    ax.set_title(f"{SYNC_LABEL}: change of the state ratios since $t_{{ob}}$ (until the state is ~1e-3 of its start)",
+                 fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=8)
-    if t_ob is not None and np.isfinite(t_ob):
-        ins = ax.inset_axes([0.55, 0.56, 0.4, 0.3])
-        kk = sync.t <= 3 * t_ob
-        for c, (a, b) in enumerate(itertools.combinations(range(sync.n), 2)):
-            ins.plot(sync.t[kk], sync.x1[kk, a] / sync.x1[kk, b], color=_c(c))
-        ins.axvline(t_ob, color="k", ls=":")
-        ins.set_title("initial period", fontsize=7)
-        ins.tick_params(labelsize=6)
     fig.suptitle("Fig. 4 - energy (top) and ratio persistence (bottom)")
     return fig
 
 
 def plot_trajectories(sync, ew, t_ob=None):
-    """Fig. 5: 3-D trajectories of x1 under both controllers, with the straight line to the origin (n = 3)."""
+    """Fig. 5: trajectories of x1 under both controllers: a 3-D view and its three projections (n = 3)."""
     from mpl_toolkits.mplot3d import Axes3D  # noqa: F401
 
     _need_pair(sync, ew, "Fig. 5")
     if sync.n != 3:
         raise InputValueError(f"Fig. 5 draws 3-D trajectories and needs n = 3, got n = {sync.n}; "
                               "use plot_response for other dimensions")
-    fig = plt.figure(figsize=(8, 7), constrained_layout=True)
-    ax = fig.add_subplot(111, projection="3d")
+    fig = plt.figure(figsize=(11, 9), constrained_layout=True)
+    ax3 = fig.add_subplot(2, 2, 1, projection="3d")
     x0 = sync.x1[0]
-    X, tt = sync.x1[_thin(sync)], sync.t[_thin(sync)]
-    if t_ob is not None and np.isfinite(t_ob):
-        k = sync.t < t_ob
-        ax.plot(*sync.x1[k].T, color="tab:cyan", lw=2.5, label=f"{SYNC_LABEL}, t < T_ob")
-        ax.plot(*X[tt >= t_ob].T, color="tab:blue", lw=1.5, label=f"{SYNC_LABEL}, t >= T_ob")
-    else:
-        ax.plot(*X.T, color="tab:blue", lw=1.5, label=SYNC_LABEL)
-    ax.plot(*ew.x1[_thin(ew)].T, color="tab:red", lw=1.5, label=EW_LABEL)
-    ax.plot([x0[0], 0], [x0[1], 0], [x0[2], 0], color="k", ls=":", lw=1, label="straight line to the origin")
-    ax.scatter(*x0, color="k", s=15)
-    ax.scatter(0, 0, 0, color="k", marker="x", s=30)
-    ax.set_xlabel("$x_{1,1}$ (position units)")
-    ax.set_ylabel("$x_{1,2}$ (position units)")
-    ax.set_zlabel("$x_{1,3}$ (position units)")
-    ax.legend(fontsize=8, loc="upper left")
-    ax.set_title("Fig. 5 - trajectories of $x_1$")
+    ks, ke = _thin(sync), _thin(ew)
+    X, tt = sync.x1[ks], sync.t[ks]
+    have_ob = t_ob is not None and np.isfinite(t_ob)
+    parts = ([(sync.x1[sync.t < t_ob], "tab:cyan", 2.5, f"(28), t < $t_{{ob}}$ = {t_ob:.3f} s"),
+              (X[tt >= t_ob], "tab:blue", 1.5, "(28), t >= $t_{ob}$")] if have_ob else [(X, "tab:blue", 1.5, "(28)")])
+    parts.append((ew.x1[ke], "tab:red", 1.5, "(44)"))
+    for P, color, lw, lab in parts:
+        ax3.plot(*P.T, color=color, lw=lw, label=lab)
+    ax3.plot([x0[0], 0], [x0[1], 0], [x0[2], 0], color="k", ls=":", lw=1, label="straight line to the origin")
+    ax3.scatter(*x0, color="k", s=25, label="start x1(0)")
+    ax3.scatter(0, 0, 0, color="k", marker="x", s=40, label="origin")
+    ax3.set_xlabel("$x_{1,1}$")
+    ax3.set_ylabel("$x_{1,2}$")
+    ax3.set_zlabel("$x_{1,3}$")
+    ax3.view_init(elev=20, azim=-35)
+    ax3.set_title("3-D view (position units)", fontsize=9)
+    for m, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
+        ax = fig.add_subplot(2, 2, m + 2)
+        for P, color, lw, lab in parts:
+            ax.plot(P[:, i], P[:, j], color=color, lw=lw)
+        ax.plot([x0[i], 0], [x0[j], 0], color="k", ls=":", lw=1)
+        ax.scatter([x0[i]], [x0[j]], color="k", s=25, zorder=3)
+        ax.scatter([0], [0], color="k", marker="x", s=40, zorder=3)
+        ax.set_xlabel(f"$x_{{1,{i + 1}}}$ (position units)")
+        ax.set_ylabel(f"$x_{{1,{j + 1}}}$ (position units)")
+        ax.set_title(f"projection on ($x_{{1,{i + 1}}}$, $x_{{1,{j + 1}}}$)", fontsize=9)
+        ax.grid(alpha=0.3)
+    handles, labels = ax3.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8)
+    fig.suptitle("Fig. 5 - trajectories of $x_1$ (start: filled dot; origin: cross)")
     return fig
 
 
 def plot_bounds(sync, T_c, T_c_classical, tol=1e-4):
     """Fig. 6: |x1,j| under the synchronized controller with T_c (49) and T_c-bar (50)."""
-    fig, ax = plt.subplots(figsize=(9, 4.8), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(10, 4.8), constrained_layout=True)
     k = _thin(sync)
     for i in range(sync.n):
         ax.semilogy(sync.t[k], np.maximum(np.abs(sync.x1[k, i]), 1e-16), color=_c(i), label=f"$|x_{{1,{i + 1}}}|$")
     st = sync.settling_times(tol)
     if np.all(np.isfinite(st)):
-        ax.axvline(st.max(), color="tab:gray", ls="-", lw=1, label=f"measured arrival at {tol:g}: {st.max():.3f} s")
-    ax.axvline(T_c, color="tab:green", ls="--", lw=1.5, label=f"$T_c$ (49) = {T_c:.4f} s")
-    ax.axvline(T_c_classical, color="tab:red", ls="-.", lw=1.5, label=r"$\bar T_c$ (50) = " + f"{T_c_classical:.4f} s")
+        ax.axvline(st.max(), color="0.5", ls="-", lw=1, label=f"measured arrival at {tol:g}: {st.max():.3f} s")
+    ax.axvline(T_c, color="k", ls="--", lw=1.5, label=f"$T_c$ (49) = {T_c:.4f} s")
+    ax.axvline(T_c_classical, color="k", ls="-.", lw=1.5, label=r"$\bar T_c$ (50) = " + f"{T_c_classical:.4f} s")
     ax.set_xlim(0, max(T_c_classical * 1.05, sync.t[-1]))
     ax.set_ylim(1e-10, None)
     ax.set_xlabel("time t (s)")
-    ax.set_ylabel("$|x_{1,j}|$")
+    ax.set_ylabel("$|x_{1,j}|$ (position units)")
     ax.set_title(f"Fig. 6 - {SYNC_LABEL} and the settling-time bounds")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(loc="upper right", fontsize=8)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=8)
     return fig
 
 
@@ -316,3 +357,37 @@ def plot_bound_ratio(w, ratio):
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="upper center", fontsize=8)
     return fig
+
+
+def legend_overlaps(fig) -> list[str]:
+    """Labels of the vertical or horizontal reference lines (bounds, levels) that a legend covers.
+
+    A line drawn with ``axvline``/``axhline`` is a bound or a level the reader
+    must see; this draws the figure and returns the labels of those whose
+    visible segment passes through a legend's box (empty: nothing is hidden).
+    """
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = [leg.get_window_extent(renderer) for leg in fig.legends]
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        if leg is not None:
+            boxes.append(leg.get_window_extent(renderer))
+    hidden = []
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            x, y = line.get_xdata(), line.get_ydata()
+            if len(x) != 2 or not (x[0] == x[1] or y[0] == y[1]):
+                continue
+            if line.get_transform() is ax.transData:
+                continue  # a data line, not a reference line
+            pts = line.get_transform().transform(np.column_stack([np.asarray(x, float), np.asarray(y, float)]))
+            clip = ax.get_window_extent(renderer)
+            for box in boxes:
+                x0, x1 = sorted((pts[0, 0], pts[1, 0]))
+                y0, y1 = sorted((pts[0, 1], pts[1, 1]))
+                x0, x1 = max(x0, clip.x0), min(x1, clip.x1)
+                y0, y1 = max(y0, clip.y0), min(y1, clip.y1)
+                if x0 <= box.x1 and x1 >= box.x0 and y0 <= box.y1 and y1 >= box.y0:
+                    hidden.append(line.get_label())
+    return hidden
