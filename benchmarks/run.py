@@ -203,37 +203,14 @@ def bench_control(T_short):
 
 
 def bench_numpy_loop(dt, steps):
-    """The same Euler/ZOH loop, one NumPy step at a time (no Numba)."""
-    og = P.observer
-    m, r = P.manifold, P.reaching
-    l1, l2 = CTRL.cp[5], CTRL.cp[6]
-    d = ftsc.table2_disturbance()
-    x1, x2, z0, z1 = X1.copy(), X2.copy(), X2.copy(), np.zeros(3)
-    G = 2.0 * np.eye(3)
-    sig = lambda x, a: np.sign(x) * np.abs(x) ** a
+    """The same Euler/ZOH loop, one NumPy step at a time: the independent oracle of the test suite."""
+    sys.path.insert(0, str(HERE.parent / "tests"))
+    import oracle
+
     t0 = time.perf_counter()
-    for k in range(steps):
-        t = k * dt
-        f0 = 5.0 * x1
-        rr = np.linalg.norm(x1)
-        rho2 = m.alpha1 * rr ** (m.p1 - 1) + m.beta1 * rr ** (m.g1 - 1)
-        if rr > m.eps:
-            rho1 = m.alpha1 * (m.p1 - 1) * rr ** (m.p1 - 3) + m.beta1 * (m.g1 - 1) * rr ** (m.g1 - 3)
-            ss, dss = rho2 * x1, rho1 * x1 * (x1 @ x2) + rho2 * x2
-        else:
-            ss = (l1 + l2 * rr**3) * x1
-            dss = l1 * x2 + 3 * l2 * rr * x1 * (x1 @ x2) + l2 * rr**3 * x2
-        s = x2 + ss
-        rs = np.linalg.norm(s)
-        reach = (r.alpha2 * rs ** (r.p2 - 1) + r.beta2 * rs ** (r.g2 - 1)) * s if rs > 0 else 0 * s
-        u = -np.linalg.solve(G, reach + dss + f0 + z1)
-        known = f0 + G @ u
-        e = z0 - x2
-        dz0 = -og.k1 * sig(e, 0.5) - og.k2 * sig(e, og.lam) + known + z1
-        dz1 = -og.k3 * np.sign(e)
-        x1, x2, z0, z1 = x1 + dt * x2, x2 + dt * (known + d(t)), z0 + dt * dz0, z1 + dt * dz1
+    out = oracle.run(oracle.sync_law, X1, X2, dt=dt, steps=steps)
     wall = time.perf_counter() - t0
-    return {"wall_s": wall, "steps": steps, "x1": x1}
+    return {"wall_s": wall, "steps": steps, "x1": out["x1"][-1]}
 
 
 def main():

@@ -46,11 +46,25 @@ def _num(text):
         raise argparse.ArgumentTypeError(str(e)) from None
 
 
+_PARAM_HELP = {
+    "k1": "observer gain k1 of (13)", "k2": "observer gain k2 of (13)", "k3": "observer gain k3 of (13)",
+    "lam": "observer exponent lambda > 1 of (13)", "alpha1": "manifold gain alpha1 of (24)",
+    "beta1": "manifold gain beta1 of (24)", "p1": "manifold exponent 1/2 < p1 < 1", "g1": "manifold exponent 1 < g1 < 4",
+    "eps": "switching radius eps of (29)/(45) (theta of Table 2)", "alpha2": "reaching gain alpha2 of (28)",
+    "beta2": "reaching gain beta2 of (28)", "p2": "reaching exponent 0 < p2 < 1", "g2": "reaching exponent g2 > 1",
+    "sigma": "sigma of Assumption 1: bound on ||z1(0) - Delta(0)||",
+    "delta": "delta of Assumption 1: bound on ||dDelta/dt||",
+}
+
+
 def _add_param_flags(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("parameters (paper symbols; default: Table 2)")
+    g = p.add_argument_group("parameters (paper symbols; fractions like 7/13 accepted)")
+    t2 = table2().to_flat()
     for name in FLAT_NAMES:
+        default = (f"{t2[name]:.6g}, fitted so that (49)-(50) give the printed bounds; Table 2 has none"
+                   if name == "sigma" else f"Table 2's {t2[name]:.6g}")
         g.add_argument(f"--{name}", type=_num, default=None, metavar="X",
-                       help=f"{name} ({FLAT_NAMES[name]}); fractions like 7/13 accepted")
+                       help=f"{_PARAM_HELP[name]} (default: {default})")
 
 
 def _params_from(args):
@@ -258,14 +272,23 @@ def _cmd_simulate(args) -> int:
         print(json.dumps(summary))
     else:
         print(f"plant {plant.name!r}, controller {ctrl.name!r}: {res.message}")
-        st = ", ".join("never" if v is None else f"{v:.4f}" for v in summary["settling_times"])
-        print(f"settling times at tol {args.tol:g}: [{st}] s")
-        f = lambda v, spec=".4f": "n/a" if v is None else format(v, spec)
-        print(f"synchronization spread: {f(summary['sync_spread'])} s (absolute tol), "
-              f"{f(summary['sync_spread_relative'])} s (relative tol {summary['relative_tol']:g})")
-        print(f"control energy E = {summary['energy']:.4f}")
-        print(f"path length = {summary['path_length']:.4f} (ratio to straight line {f(summary['path_length_ratio'])})")
-        print(f"observer settling time (||z1 - Delta|| <= 1e-2): {f(summary['observer_settling_time'])} s")
+        f = _fmt_num
+        if not res.success:
+            print("settling times: n/a (the run stopped early; they are defined for a run that reaches T)")
+        else:
+            st = ", ".join("not settled by T" if v is None else f(v) for v in summary["settling_times"])
+            print(f"settling times at tol {args.tol:g}: [{st}] s")
+            na = " (n/a: a component did not settle by T)"
+            print(f"synchronization spread: {f(summary['sync_spread'])} s at the absolute tol, "
+                  f"{f(summary['sync_spread_relative'])} s at tolerances {summary['relative_tol']:g} of each "
+                  "component's size" + (na if summary["sync_spread"] is None else ""))
+        print(f"control energy E = {f(summary['energy'], 2)}")
+        pr = summary["path_length_ratio"]
+        print(f"path length = {f(summary['path_length'])} (ratio to the straight line "
+              f"{f(pr) if pr is not None else 'n/a: x1 did not move'})")
+        ob = summary["observer_settling_time"]
+        print(f"observer settling time (||z1 - Delta|| <= 1e-2): "
+              f"{f(ob) + ' s' if ob is not None else 'n/a (not settled, or the run stopped early)'}")
         print("final x1 = [" + ", ".join(f"{v:.3e}" for v in summary["final_x1"]) + "]")
         if out_path is not None:
             print(f"saved {summary['out']}")
@@ -335,6 +358,44 @@ _pos_int = _int_at_least(1)
 _nonneg_int = _int_at_least(0)
 
 
+def _state_text(v) -> str:
+    return ("x1(0) = [" + ", ".join(_fmt_num(a, 4) for a in v["x1_0"]) + "], x2(0) = ["
+            + ", ".join(_fmt_num(a, 4) for a in v["x2_0"]) + "], z0(0) = [" + ", ".join(_fmt_num(a, 4) for a in v["z0_0"])
+            + "], z1(0) = [" + ", ".join(_fmt_num(a, 4) for a in v["z1_0"]) + "]")
+
+
+def _print_montecarlo(s, plant, args, shown=5) -> None:
+    f = _fmt_num
+    print(f"{s['n']} trajectories, plant {plant.name!r}, {s['settings']['controller']} controller, "
+          f"radius {args.radius:g}, dt {args.dt:g} s, T {args.T:g} s")
+    if s["max_settling_time"] is None:
+        print(f"settling time at tol {args.tol:g}: none of the trajectories settled by T")
+    else:
+        q = s["quantiles"]
+        print(f"settling time at tol {args.tol:g}: max {f(s['max_settling_time'], 3)} s, median {f(q['q50'], 3)} s, "
+              f"q90 {f(q['q90'], 3)} s, q99 {f(q['q99'], 3)} s")
+    tight = "n/a (nothing settled)" if s["tightness"] is None else f(s["tightness"], 3)
+    print(f"bounds: T_c (37) = {f(s['T_c'], 3)} s, T_c-bar (50) = {f(s['T_c_classical'], 3)} s; "
+          f"tightness max/T_c = {tight}")
+    ob = s["max_observer_settling_time"]
+    print(f"observer: settled by {f(ob, 3) if ob is not None else 'n/a (did not settle)'} s at the latest, "
+          f"against T_ob (14) = {f(s['T_ob'], 3)} s"
+          + (f"; {s['observer_late']} later than T_ob" if s.get("observer_late") else ""))
+    verdict = "certified on this sample" if not s["failures"] else "FAILED"
+    print(f"the bound {f(s['bound'], 3)} s: {verdict} -- {s['violations']} violations (settled later or not by T), "
+          f"{s['diverged']} stopped early (diverged or failed)")
+    for kind, lst in (("violation", s["violation_list"]), ("stopped", s["stopped_list"])):
+        for v in lst[:shown]:
+            when = "not settled by T" if v["settling_time"] is None else f"settled at {f(v['settling_time'], 3)} s"
+            print(f"  {kind}: trajectory {v['index']} ({v['status']}, {when}): {_state_text(v)}")
+        total = s["violations"] if kind == "violation" else s["diverged"]
+        if total > shown:
+            where = f"{args.out}/montecarlo.json" if args.out else "the --json output"
+            print(f"  ... and {total - shown} more {kind}s (the first 100 with their initial states in {where})")
+    if args.out:
+        print(f"wrote {args.out}/montecarlo.json and {args.out}/montecarlo_hist.png")
+
+
 def _cmd_montecarlo(args) -> int:
     from . import montecarlo as mc
 
@@ -373,9 +434,9 @@ def _cmd_montecarlo(args) -> int:
             print(json.dumps(out))
         else:
             for r in rows:
-                print(f"R = {r['radius']:>10g}: worst settling time {_maybe(r['max_settling_time'], '.4f')} s, "
+                print(f"R = {r['radius']:>10g}: worst settling time {_maybe(r['max_settling_time'], '.3f')} s, "
                       f"tightness {_maybe(r['tightness'], '.3f')}, violations {r['violations']}, "
-                      f"diverged {r['diverged']}")
+                      f"stopped early {r['diverged']}")
         return EXIT_BOUND_FAILED if any(r["failures"] for r in rows) else 0
     res = mc.run_montecarlo(plant, controller, params, args.n, args.radius, out=args.out, **kw)
     s = res.summary()
@@ -385,18 +446,7 @@ def _cmd_montecarlo(args) -> int:
     if args.json:
         print(json.dumps(s))
     else:
-        print(f"{s['n']} trajectories, plant {plant.name!r}, {s['settings']['controller']} controller, "
-              f"radius {args.radius:g}, dt {args.dt:g}, T {args.T:g}")
-        print(f"settling time at tol {args.tol:g}: max {s['max_settling_time']} s, "
-              + ", ".join(f"{k} {v:.4f}" for k, v in s["quantiles"].items()))
-        print(f"T_c (37) = {s['T_c']:.4f} s, T_c-bar (50) = {s['T_c_classical']:.4f} s; "
-              f"tightness max/T_c = {s['tightness']}")
-        print(f"violations of the bound {s['bound']:.4f} s: {s['violations']}; stopped early (diverged or "
-              f"failed): {s['diverged']}")
-        for v in s["violation_list"][:10]:
-            print(f"  violation: trajectory {v['index']} x1(0) = {v['x1_0']} settles at {v['settling_time']}")
-        if args.out:
-            print(f"wrote {args.out}/montecarlo.json and montecarlo_hist.png")
+        _print_montecarlo(s, plant, args)
     return EXIT_BOUND_FAILED if s["failures"] else 0
 
 
@@ -405,81 +455,90 @@ def _cmd_montecarlo(args) -> int:
 
 def _add_plant_flags(p) -> None:
     p.add_argument("--plant", default="table2", metavar="PLANT",
-                   help="built-in plant (" + ", ".join(BUILTIN_PLANTS) + "; default table2) or MODULE:ATTRIBUTE or "
-                        "FILE.py:ATTRIBUTE of your own ftsc.AffinePlant (or of a function returning one)")
+                   help="built-in plant (" + ", ".join(BUILTIN_PLANTS) + ") or MODULE:ATTRIBUTE or "
+                        "FILE.py:ATTRIBUTE of your own ftsc.AffinePlant, or of a function returning one "
+                        "(default: table2)")
     p.add_argument("--controller", type=_controller_arg, default="sync", metavar="CTRL",
                    help="sync (28), elementwise (44) -- with the parameter flags' gains -- or MODULE:ATTRIBUTE of "
-                        "an ftsc.Controller (default sync)")
+                        "an ftsc.Controller (default: sync)")
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="ftsc", description="Fixed-time-synchronized control (Jiang, Ge, Ji, Li).")
     from . import __version__
-    parser.add_argument("--version", action="version", version=f"ftsc {__version__}")
+    parser.add_argument("--version", action="version", version=f"ftsc {__version__}", help="print the version")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     pb = sub.add_parser("bounds", help="settling-time bounds (49)-(50)")
     _add_param_flags(pb)
-    pb.add_argument("--json", action="store_true", help="print one JSON object")
+    pb.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     pb.set_defaults(func=_cmd_bounds)
 
     ps = sub.add_parser("simulate", help="one closed-loop run and its metrics")
     _add_plant_flags(ps)
-    ps.add_argument("--x1", type=_vector, required=True, help="initial x1, e.g. 1,2,3")
-    ps.add_argument("--x2", type=_vector, default=None, help="initial x2 (default 0)")
-    ps.add_argument("--T", type=_positive, default=10.0, help="horizon in s (default 10)")
-    ps.add_argument("--dt", type=_positive, default=1e-4, help="fixed step in s (default 1e-4)")
-    ps.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance (default 1e-4)")
-    ps.add_argument("--method", choices=["euler", "rk4"], default="euler")
+    ps.add_argument("--x1", type=_vector, required=True, help="initial x1, e.g. 1,2,3 (required)")
+    ps.add_argument("--x2", type=_vector, default=None, help="initial x2 (default: 0)")
+    ps.add_argument("--T", type=_positive, default=10.0, help="horizon in s (default: 10)")
+    ps.add_argument("--dt", type=_positive, default=1e-4, help="fixed step in s (default: 1e-4)")
+    ps.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance on |x1,i| (default: 1e-4)")
+    ps.add_argument("--method", choices=["euler", "rk4"], default="euler",
+                    help="integrator of plant and observer over a step, control held (default: euler)")
     ps.add_argument("--save-every", type=_pos_int, default=1, dest="save_every",
-                    help="keep every N-th step (default 1)")
-    ps.add_argument("--out", default=None, help="save the run to this .npz file")
-    ps.add_argument("--json", action="store_true", help="print one JSON object")
+                    help="keep every N-th step (default: 1)")
+    ps.add_argument("--out", default=None, help="save the run to this .npz file (default: not saved)")
+    ps.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     _add_param_flags(ps)
     ps.set_defaults(func=_cmd_simulate)
 
     pr = sub.add_parser("reproduce", help="reproduce the paper's Section 4 (Figures 1-7, (49)-(50)) with a report")
-    pr.add_argument("--out", default="results/paper", help="output folder (default results/paper)")
-    pr.add_argument("--dt", type=_positive, default=1e-5, help="fixed step in s (default 1e-5)")
-    pr.add_argument("--T", type=_positive, default=20.0, help="horizon in s (default 20)")
-    pr.add_argument("--formats", default="png,pdf", help="figure formats, comma-separated (png, pdf, svg)")
+    pr.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
+    pr.add_argument("--dt", type=_positive, default=1e-5, help="fixed step in s (default: 1e-5)")
+    pr.add_argument("--T", type=_positive, default=20.0, help="horizon in s, at least 8 (default: 20)")
+    pr.add_argument("--formats", default="png,pdf",
+                    help="figure formats, comma-separated from png, pdf, svg (default: png,pdf)")
     pr.add_argument("--force", action="store_true",
-                    help="replace --out even if it holds something other than a previous reproduction")
+                    help="replace --out even if it holds something other than a previous reproduction "
+                         "(default: refuse)")
     pr.set_defaults(func=_cmd_reproduce)
 
     pd = sub.add_parser("design", help="scale the gains so that the bound T_c (37) meets a deadline")
-    pd.add_argument("--deadline", type=_positive, required=True, help="required settling-time bound in s")
+    pd.add_argument("--deadline", type=_positive, required=True, help="required settling-time bound in s (required)")
     pd.add_argument("--plant", default="table2", metavar="PLANT",
-                    help="check the plant's declared sup||dDelta/dt|| against delta (built-in name or MODULE:ATTR)")
+                    help="check the plant's declared sup||dDelta/dt|| against delta: a built-in name or "
+                         "MODULE:ATTRIBUTE (default: table2)")
     pd.add_argument("--observer-share", dest="observer_share", type=_num, default=0.25,
-                    help="largest share of the deadline left to the observer bound T_ob (default 0.25)")
-    pd.add_argument("--json", action="store_true", help="print one JSON object")
+                    help="largest share of the deadline left to the observer bound T_ob (default: 0.25)")
+    pd.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     _add_param_flags(pd)
     pd.set_defaults(func=_cmd_design)
 
     pm = sub.add_parser("montecarlo", help="Monte Carlo certification of the settling-time bound T_c (37)")
-    pm.add_argument("--n", type=_pos_int, required=True, help="number of trajectories")
-    pm.add_argument("--radius", type=_positive, default=None, help="radius R of the initial states")
+    pm.add_argument("--n", type=_pos_int, required=True, help="number of trajectories (required)")
+    pm.add_argument("--radius", type=_positive, default=None,
+                    help="radius R of the initial states (this or --sweep is required)")
     pm.add_argument("--sweep", type=_vector, default=None, help="radii for a sweep, e.g. 1,10,100,1000")
     _add_plant_flags(pm)
-    pm.add_argument("--T", type=_positive, default=10.0)
-    pm.add_argument("--dt", type=_positive, default=1e-4)
-    pm.add_argument("--tol", type=_positive, default=1e-4)
-    pm.add_argument("--seed", type=_nonneg_int, default=0)
-    pm.add_argument("--sphere", action="store_true", help="sample on the sphere instead of in the ball")
-    pm.add_argument("--x2-radius", dest="x2_radius", type=_num, default=None, help="radius for x2(0) (default R)")
+    pm.add_argument("--T", type=_positive, default=10.0, help="horizon in s, at least the bound (default: 10)")
+    pm.add_argument("--dt", type=_positive, default=1e-4, help="fixed step in s (default: 1e-4)")
+    pm.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance on |x1,i| (default: 1e-4)")
+    pm.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the initial states (default: 0)")
+    pm.add_argument("--sphere", action="store_true",
+                    help="sample on the sphere of radius R instead of in the ball (default: the ball)")
+    pm.add_argument("--x2-radius", dest="x2_radius", type=_num, default=None, help="radius for x2(0) (default: R)")
     pm.add_argument("--z0-radius", dest="z0_radius", type=_num, default=None,
-                    help="radius of the initial observer error z0(0) - x2(0) (default R)")
-    pm.add_argument("--bound", type=_positive, default=None, help="bound to check (default T_c of (37))")
-    pm.add_argument("--chunk", type=_pos_int, default=1000, help="trajectories per chunk")
+                    help="radius of the initial observer error z0(0) - x2(0) (default: R)")
+    pm.add_argument("--bound", type=_positive, default=None, help="bound to check (default: T_c of (37))")
+    pm.add_argument("--chunk", type=_pos_int, default=1000, help="trajectories per chunk (default: 1000)")
     pm.add_argument("--out", default=None,
-                    help="folder for montecarlo.json, the histogram and the chunk checkpoints (rerun to resume)")
+                    help="folder for montecarlo.json, the histogram and the chunk checkpoints; rerun to resume "
+                         "(default: nothing written)")
     pm.add_argument("--scheduler", default=None,
-                    help="Dask scheduler address tcp://HOST:PORT, or 'local' for a LocalCluster (needs ftsc[distributed])")
+                    help="Dask scheduler address tcp://HOST:PORT, or 'local' for a LocalCluster; needs "
+                         "ftsc[distributed] (default: run here)")
     pm.add_argument("--wait", action="store_true",
-                    help="if another run holds --out, wait for it instead of refusing")
-    pm.add_argument("--json", action="store_true", help="print one JSON object")
-    pm.add_argument("--progress", action="store_true", help="show progress even with --json")
+                    help="if another run holds --out, wait for it (default: refuse, naming its PID)")
+    pm.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
+    pm.add_argument("--progress", action="store_true", help="show progress even with --json (default: off)")
     _add_param_flags(pm)
     pm.set_defaults(func=_cmd_montecarlo)
 

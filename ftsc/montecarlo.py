@@ -425,12 +425,13 @@ def plot_histogram(res: MonteCarloResult):
                 label=f"{len(st)} trajectories")
         ax.axvline(hi, color="k", ls=":", label=f"max observed {hi:.3f} s")
         ax.set_xlim(lo - pad, hi + 4 * pad)
-        ax.annotate(f"$T_c$ (37) = {res.T_c:.3f} s\n$\\bar T_c$ (50) = {res.T_c_classical:.3f} s\n"
-                    f"(off the axis; max / $T_c$ = {hi / res.T_c:.3f})",
-                    xy=(1.0, 0.55), xycoords="axes fraction", xytext=(0.72, 0.55), textcoords="axes fraction",
-                    ha="left", va="center", fontsize=8, arrowprops=dict(arrowstyle="->", color="k"))
+        ax.text(0.02, 0.80, f"bounds, off the axis to the right:\n$T_c$ (37) = {res.T_c:.3f} s, "
+                f"$\\bar T_c$ (50) = {res.T_c_classical:.3f} s\nmax observed / $T_c$ = {hi / res.T_c:.3f}",
+                transform=ax.transAxes, ha="left", va="top", fontsize=8,
+                bbox=dict(boxstyle="round", fc="white", ec="0.7"))
+        ax.set_yscale("log")
     ax.set_xlabel(f"settling time at tol {s['tol']:g} (s)")
-    ax.set_ylabel("count")
+    ax.set_ylabel("count (log scale)")
     ax.set_title(f"Monte Carlo: {s['controller']} controller, |x(0)| <= {s['radius']:g}, dt = {s['dt']:g}")
     ax.legend(fontsize=8, loc="upper left")
     return fig

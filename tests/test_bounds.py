@@ -106,10 +106,13 @@ def test_gamma_rejects_lemma1_violations(kw, msg):
 
 
 def test_eq49_paper_value_at_found_sigma():
+    # circular: sigma = 0.6486 was solved from this very number (Table 2 gives none); it pins the value of
+    # TABLE2_SIGMA, and the sigma-independent test of T_c-bar - T_c below is the real check of (49)-(50)
     assert round(table2().controller_bound().T_c, 4) == 9.3019
 
 
 def test_eq50_paper_value_at_found_sigma():
+    # circular in the same way (one sigma fits both (49) and (50) only because their difference is right)
     assert round(table2().classical_controller_bound().T_c, 4) == 19.2464
 
 
@@ -125,6 +128,7 @@ def test_found_sigma_interval():
 
 @pytest.mark.parametrize("sigma", [0.0, 0.3, TABLE2_SIGMA, 4.4721, 50.0])
 def test_eq49_eq50_difference_is_9_9445_for_any_sigma(sigma):
+    # the paper's own check, free of the unknown sigma: 19.2464 - 9.3019 = 9.9445 s with the corrected (50)
     p = table2(sigma=sigma)
     diff = p.classical_controller_bound().T_c - p.controller_bound().T_c
     assert round(diff, 4) == 9.9445

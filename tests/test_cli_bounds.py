@@ -52,3 +52,23 @@ def test_bounds_json_stays_strict_when_a_bound_overflows(capsys):
     main(["bounds", "--json", "--alpha1", "1e-320"])
     s = json.loads(capsys.readouterr().out)
     assert s["non_finite"]["keys"] and all(s[k] is None for k in s["non_finite"]["keys"])
+
+
+def test_every_option_of_every_command_has_help_and_says_its_default():
+    from ftsc.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        for a in p._actions:
+            if a.dest == "help":
+                continue
+            assert a.help, (name, a.option_strings)
+            if not a.required and a.dest not in ("sweep", "radius"):
+                assert "default" in a.help, (name, a.option_strings, a.help)
+
+
+def test_human_output_rounds_numbers(capsys):
+    assert main(["bounds", "--alpha1", "1e-300"]) == 0
+    out = capsys.readouterr().out
+    assert "2.167e+300 s" in out and max(len(w) for w in out.split()) < 40

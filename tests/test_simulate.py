@@ -29,7 +29,6 @@ PLANT = table2_plant()
 def test_theorem2_observer_converges_before_eq14_from_many_initial_errors():
     rng = np.random.default_rng(7)
     plant = table2_plant()
-    worst = 0.0
     for _ in range(12):
         x1 = rng.uniform(-20, 20, 3)
         x2 = rng.uniform(-5, 5, 3)
@@ -42,8 +41,6 @@ def test_theorem2_observer_converges_before_eq14_from_many_initial_errors():
         t1 = observer_settling_time(r, 1e-2)
         t0 = first_time_below(r.t, np.linalg.norm(r.z0 - r.x2, axis=1), 1e-3)
         assert t1 < T_ob and t0 < T_ob
-        worst = max(worst, t1 / T_ob)
-    assert worst < 1
 
 
 def test_theorem3_sliding_ratio_persistence_and_bound_eq37():
@@ -101,15 +98,22 @@ def test_theorem1_lub_approached_for_large_initial_state():
 
 
 def test_rk4_order_4_and_euler_order_1_on_smooth_problem():
+    # the reference is scipy's DOP853 at rtol = atol = 1e-13, not ftsc itself
+    from scipy.integrate import solve_ivp
+
     dist = SinusoidalDisturbance([0.1, 0.0], [0.5, 1.0], [2.0, 3.0], [0.0, 1.0])
     plant = linear_plant(A1=[-1.0, -2.0], A2=[-0.5, -0.1], disturbance=dist)
     x1, x2 = [1.0, -1.0], [0.5, 0.0]
-    ref = simulate(plant, ZeroInput(), OBS, x1, x2, T=1.0, dt=1e-4, method="rk4")
+    a1, a2 = np.array([-1.0, -2.0]), np.array([-0.5, -0.1])
+
+    def rhs(t, y):
+        return np.r_[y[2:], a1 * y[:2] + a2 * y[2:] + dist(t)]
+    ref = solve_ivp(rhs, (0.0, 1.0), np.r_[x1, x2], method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
     for method, order in (("euler", 1), ("rk4", 4)):
         errs = []
         for dt in (0.02, 0.01, 0.005):
             r = simulate(plant, ZeroInput(), OBS, x1, x2, T=1.0, dt=dt, method=method)
-            errs.append(np.abs(np.r_[r.x1[-1] - ref.x1[-1], r.x2[-1] - ref.x2[-1]]).max())
+            errs.append(np.abs(np.r_[r.x1[-1], r.x2[-1]] - ref).max())
         rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
         assert np.all(np.abs(rates - order) < 0.2), (method, rates)
 
