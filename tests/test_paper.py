@@ -207,7 +207,7 @@ def test_interrupted_run_leaves_no_report(tmp_path, monkeypatch):
         raise KeyboardInterrupt
     monkeypatch.setattr(paper, "verdicts", boom)
     with pytest.raises(KeyboardInterrupt):
-        reproduce(tmp_path / "out", dt=1e-3, T=8.0, progress=lambda *a: None, fig7_points=11)
+        reproduce(tmp_path / "out", dt=1e-3, T=8.0, progress=lambda *a: None, fig7_points=11, energy_table=False)
     assert not (tmp_path / "out").exists()
     assert [p.name for p in tmp_path.iterdir()] == [".out.lock"]   # no temporary folder left
 

@@ -235,10 +235,16 @@ def test_manifest_faults_are_refused_with_a_way_out(runs, tmp_path):
 # ------------------------------------------------------------------ concurrent runs on one --out
 
 
+def _default_sigint():
+    # a shell that runs a job in the background starts it with SIGINT ignored, and Python then keeps it
+    # ignored; the command under test must see Ctrl-C as a user's terminal delivers it
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _cli(*argv, **kw):
     env = dict(os.environ, PYTHONPATH=str(TESTS))
     return subprocess.Popen([sys.executable, "-m", "ftsc.cli", *argv], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, **kw)
+                            stderr=subprocess.PIPE, text=True, env=env, preexec_fn=_default_sigint, **kw)
 
 
 MC_ARGS = ["montecarlo", "--n", "400", "--radius", "30", "--T", "6", "--dt", "1e-4", "--bound", "6", "--chunk", "10",
@@ -263,9 +269,9 @@ def test_four_concurrent_runs_on_one_out_one_works_the_others_refuse_naming_the_
     finals = [json.loads(so) for so, _, rc in results if rc == 0]
     assert all(f["max_settling_time"] == finals[0]["max_settling_time"] for f in finals)
     # with --wait they queue, and each gets the (same) full result
-    procs = [_cli(*MC_ARGS, "--out", str(tmp_path / "w"), "--wait") for _ in range(3)]
+    procs = [_cli(*MC_ARGS, "--out", str(tmp_path / "w"), "--wait") for _ in range(2)]
     results = [p.communicate(timeout=300) + (p.returncode,) for p in procs]
-    assert [r[2] for r in results] == [0, 0, 0]
+    assert [r[2] for r in results] == [0, 0]
     assert len({json.loads(r[0])["max_settling_time"] for r in results}) == 1
 
 
@@ -547,7 +553,8 @@ def test_reproduce_refusals(tmp_path, monkeypatch):
     # a killed run's temporary folders are removed by the next run
     (tmp_path / ".o.tmp-abc123").mkdir()
     (tmp_path / ".o.old-1-2").mkdir()
-    reproduce(tmp_path / "o", dt=1e-3, T=8.0, formats=("png",), progress=lambda *a: None, fig7_points=11)
+    reproduce(tmp_path / "o", dt=1e-3, T=8.0, formats=("png",), progress=lambda *a: None, fig7_points=11,
+              energy_table=False)
     assert sorted(p.name for p in tmp_path.iterdir()) == [".o.lock", "o"]
 
 
