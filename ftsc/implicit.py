@@ -1,0 +1,179 @@
+"""Building blocks of the implicit (backward-Euler) discretization of the laws, and the exact flow.
+
+For a norm-normalized law ``ds/dt = -(alpha ||s||^p + beta ||s||^g) s/||s||`` the
+backward-Euler step keeps the direction of s: ``s_{k+1} = lambda s_k`` with
+``rho = lambda ||s_k||`` the unique root in [0, ||s_k||] of
+
+    rho + h (alpha rho^p + beta rho^g) = ||s_k||,
+
+and ``(s_k - s_{k+1}) / h = (alpha rho^p + beta rho^g) s_k/||s_k||``: the law
+evaluated at the *next* radius.  :func:`implicit_radius` solves it (Newton in
+log rho from an upper estimate: the function is convex and increasing there, so
+the iteration falls monotonically onto the root); it is the one solver of the
+implicit manifold (29), reaching law (28), element-wise law (44) and observer (13).
+
+The exact flow of ``dr/dt = -(alpha r^p + beta r^g)`` is ``r_{k+1} = F^-1(F(r_k) - h)``
+with ``F(r) = int_0^r d rho / (alpha rho^p + beta rho^g)``, a regularized incomplete
+Beta function whose limit F(inf) is the least upper bound gamma of Lemma 1
+(:func:`exact_flow_step`; a test oracle, too slow for the compiled loop).
+
+References
+----------
+Lemma 1 of [1]; B. Brogliato, A. Polyakov, "Digital implementation of sliding-mode
+control via the implicit method: a tutorial", IJRNC 2021; A. Polyakov, D. Efimov,
+B. Brogliato, "Consistent discretization of finite-time and fixed-time stable
+systems", SIAM J. Control Optim. 2019.
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import _checks as C
+from ._jit import njit_leaf
+
+__all__ = ["implicit_radius", "implicit_radius_log", "flow_time", "exact_flow_step", "explicit_overshoot_radius"]
+
+
+@njit_leaf
+def _implicit_root(lr, la, lb, p, g):
+    """(log rho, 1 - rho/r) for the root of rho + a rho^p + b rho^g = r, given lr = log r, la = log a, lb = log b.
+
+    a, b > 0; 0 < p < 1 < g.  Everything is scaled by r and kept in logarithms,
+    so any r works, however tiny or large (rho may underflow to 0; its log does
+    not), and 1 - rho/r = (a rho^p + b rho^g)/r comes without cancellation.
+    Starts at the smallest of the three radii where one term alone equals r
+    (the function is >= r there) and runs Newton on the convex increasing
+    G(y) = (e^y + a e^{py} + b e^{gy})/r - 1, which falls monotonically onto the root.
+    """
+    y = lr
+    yp = (lr - la) / p
+    if yp < y:
+        y = yp
+    yg = (lr - lb) / g
+    if yg < y:
+        y = yg
+    for _ in range(100):
+        u1 = math.exp(y - lr)
+        up = math.exp(la + p * y - lr)
+        ug = math.exp(lb + g * y - lr)
+        d = (u1 + up + ug - 1.0) / (u1 + p * up + g * ug)
+        y -= d
+        if not (abs(d) > 1e-15):
+            break
+    return y, math.exp(la + p * y - lr) + math.exp(lb + g * y - lr)
+
+
+@njit_leaf(inline="always")
+def _step_gain(r, h, alpha, beta, p, g):
+    """(alpha rho^p + beta rho^g)/r = (1 - rho/r)/h, rho the backward-Euler radius from r (0 at r = 0)."""
+    if not (r > 0.0):
+        return 0.0
+    _, q = _implicit_root(math.log(r), math.log(h * alpha), math.log(h * beta), p, g)
+    return q / h
+
+
+def implicit_radius(r, h, alpha, beta, p, g) -> float:
+    """The backward-Euler radius: the root rho in [0, r] of rho + h (alpha rho^p + beta rho^g) = r.
+
+    Parameters
+    ----------
+    r : float
+        The radius ||s_k|| >= 0.
+    h : float
+        The step (> 0).
+    alpha, beta, p, g : float
+        The law, alpha, beta > 0 and 0 < p < 1 < g.
+
+    Returns
+    -------
+    float
+        rho (0 for r = 0; it may underflow to 0 for a tiny r, though the step is exact).
+    """
+    r = C.nonnegative_number("r", r)
+    h = C.positive_number("h", h)
+    alpha = C.positive_number("alpha", alpha)
+    beta = C.positive_number("beta", beta)
+    p = C.positive_number("p", p)
+    g = C.positive_number("g", g)
+    if not (p < 1 < g):
+        raise C.InputValueError(f"the law needs 0 < p < 1 < g, got p = {p:g}, g = {g:g}")
+    if r == 0:
+        return 0.0
+    return math.exp(implicit_radius_log(math.log(r), h, alpha, beta, p, g))
+
+
+def implicit_radius_log(log_r, h, alpha, beta, p, g) -> float:
+    """log of :func:`implicit_radius`, from log r (so it works for radii beyond the range of a float)."""
+    y, _ = _implicit_root(float(log_r), math.log(h * alpha), math.log(h * beta), float(p), float(g))
+    return y
+
+
+def _flow_constants(alpha, beta, p, g):
+    from scipy.special import beta as B
+
+    a = (1.0 - p) / (g - p)
+    b = (g - 1.0) / (g - p)
+    Cst = (alpha / beta) ** a / (alpha * (g - p))
+    return a, b, Cst * B(a, b)
+
+
+def flow_time(r, alpha, beta, p, g) -> float:
+    """F(r) = int_0^r d rho / (alpha rho^p + beta rho^g): the time the flow takes from r to 0 (F(inf) = gamma)."""
+    from scipy.special import betainc
+
+    a, b, total = _flow_constants(alpha, beta, p, g)
+    if r <= 0:
+        return 0.0
+    W = (beta / alpha) * r ** (g - p)
+    return float(total * betainc(a, b, W / (1.0 + W)))
+
+
+def exact_flow_step(r, h, alpha, beta, p, g) -> float:
+    """The exact flow of dr/dt = -(alpha r^p + beta r^g) over a time h: r(h) from r(0) = r (0 once it arrives).
+
+    With F of :func:`flow_time`, r(h) = F^-1(F(r) - h), F^-1 through the inverse
+    regularized incomplete Beta function (scipy.special.betaincinv).
+    """
+    from scipy.special import betainc, betaincinv
+
+    a, b, total = _flow_constants(alpha, beta, p, g)
+    if r <= 0:
+        return 0.0
+    W = (beta / alpha) * r ** (g - p)
+    left = betainc(a, b, W / (1.0 + W)) - h / total
+    if left <= 0:
+        return 0.0
+    x = betaincinv(a, b, left)
+    W1 = x / (1.0 - x)
+    return float((alpha * W1 / beta) ** (1.0 / (g - p)))
+
+
+def explicit_overshoot_radius(h, alpha, beta, p, g) -> tuple[float, float]:
+    """(r_lo, r_hi): the radii between which an explicit Euler step of dr/dt = -(alpha r^p + beta r^g) stays >= 0.
+
+    The explicit step r - h (alpha r^p + beta r^g) overshoots zero where
+    q(r) = h (alpha r^(p-1) + beta r^(g-1)) > 1: above r_hi (a large state; the
+    overshoot grows and the run can diverge) and below r_lo (near the origin:
+    chattering at that scale).  q is convex in log r with one minimum; if that
+    minimum exceeds 1 the step overshoots everywhere and (r_lo, r_hi) = (nan, nan).
+    """
+    from scipy.optimize import brentq
+
+    def q(lr):
+        return h * (alpha * math.exp((p - 1) * lr) + beta * math.exp((g - 1) * lr)) - 1.0
+
+    # minimum of q at r* = (alpha (1-p) / (beta (g-1)))^(1/(g-p))
+    lr_star = math.log(alpha * (1 - p) / (beta * (g - 1))) / (g - p)
+    if q(lr_star) > 0:
+        return math.nan, math.nan
+    lo = lr_star
+    while q(lo) <= 0:
+        lo -= 10.0
+    hi = lr_star
+    while q(hi) <= 0:
+        hi += 10.0
+    r_lo = math.exp(brentq(q, lo, lr_star, xtol=1e-14))
+    r_hi = math.exp(brentq(q, lr_star, hi, xtol=1e-14))
+    return r_lo, r_hi
+
