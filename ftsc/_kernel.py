@@ -38,7 +38,7 @@ import numpy as np
 from numba.core import event as _event
 
 from ._jit import is_compiled, njit, njit_leaf
-from .observer import _observer_component
+from .observer import _observer_component, _observer_implicit_component
 
 __all__ = ["Kernel", "Status", "METHODS", "is_compiled"]
 
@@ -68,15 +68,17 @@ METHOD_RK4 = 1
 METHODS = {"euler": METHOD_EULER, "rk4": METHOD_RK4}
 
 # layout of the integer options ``ip`` and float options ``fp`` of the loop
-IP_USE_OBS, IP_G0_CONST, IP_METHOD, IP_NSTEPS, IP_K1, IP_F0, IP_G0, IP_DIST, IP_LAW = range(9)
-IP_LEN = 9
+(IP_USE_OBS, IP_G0_CONST, IP_METHOD, IP_NSTEPS, IP_K1, IP_F0, IP_G0, IP_DIST, IP_LAW, IP_SUBSTEPS,
+ IP_OBS_IMPLICIT, IP_K_TV2, IP_K_SS, IP_ONLINE) = range(14)
+IP_LEN = 14
 FP_DT, FP_OBS_TOL = range(2)
 FP_LEN = 2
+DISCRETIZATIONS = ("explicit", "implicit")
 # per-trajectory carry between segments: integers ``ic`` and floats ``fc``
 IC_K, IC_STATUS, IC_KFAIL, IC_WHERE, IC_SAVED, IC_GDIAG = range(6)
 IC_LEN = 6
-FC_ENERGY, FC_LENGTH = range(2)
-FC_LEN = 2
+FC_ENERGY, FC_LENGTH, FC_TV, FC_TV2, FC_XMAX = range(5)
+FC_LEN = 5
 
 _SINGULAR_RTOL = 1e-13
 _SOLVE_OK, _SOLVE_SINGULAR, _SOLVE_NONFINITE = 0, 1, 2
@@ -174,11 +176,13 @@ def _diagonal_inverse(G, ginv):
 
 
 @njit_leaf(inline="always")
-def _deriv(Y, fv, G, d, u, og, K, s):
+def _deriv(Y, fv, G, d, u, og, K, s, obs_on):
     """d/dt [x1, x2, z0, z1] of plant (7) and observer (13) with u held, into ``K[s]``.
 
     ``Y`` is the (4, n) state (rows x1, x2, z0, z1); fv = f0, G = G0 and
-    d = Delta sampled at that state.
+    d = Delta sampled at that state.  ``obs_on`` False: the observer is updated
+    at the sampling instants instead (implicit discretization), so z0, z1 are
+    constant over the period.
     """
     n = fv.shape[0]
     for i in range(n):
@@ -188,9 +192,13 @@ def _deriv(Y, fv, G, d, u, og, K, s):
         x2i = Y[1, i]
         K[s, 0, i] = x2i
         K[s, 1, i] = acc + d[i]
-        dz0, dz1 = _observer_component(Y[2, i] - x2i, Y[3, i], acc, og[0], og[1], og[2], og[3])
-        K[s, 2, i] = dz0
-        K[s, 3, i] = dz1
+        if obs_on:
+            dz0, dz1 = _observer_component(Y[2, i] - x2i, Y[3, i], acc, og[0], og[1], og[2], og[3])
+            K[s, 2, i] = dz0
+            K[s, 3, i] = dz1
+        else:
+            K[s, 2, i] = 0.0
+            K[s, 3, i] = 0.0
 
 
 @njit_leaf(inline="always")
@@ -226,23 +234,28 @@ def _save(j, t, Y, u, d, energy, length, T_out, Y_out, U_out, D_out, E_out, L_ou
 # ------------------------------------------------------------ the template
 
 # Bound per variant by _clone; None in the plain source.
-F0 = G0F = DIST = LAW = LOOP = None
+F0 = G0F = DIST = LAW = LOOP = PERIOD = None
 
 
-def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_above,
-                 save_k, T_out, Y_out, U_out, D_out, E_out, L_out, fv, LU, d, v, u, K, Yt):
+def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_above, up, lw,
+                 save_k, T_out, Y_out, U_out, D_out, E_out, L_out, fv, LU, d, v, u, K, Yt, kn):
     """Advance one trajectory from step ``ic[IC_K]`` up to step ``ip[IP_K1]`` (exclusive).
 
-    Zero-order hold: at step k the plant functions and the law are sampled at
-    (x(t_k), t_k), u = -G0^-1 v is held, and [x1, x2, z0, z1] advance by Euler
-    or RK4.  Step ``nsteps`` only samples (the final state).  Everything a later
-    segment needs is carried in ``Y`` (state), ``G``/``ginv`` (a constant G0),
-    ``ic``/``fc`` (step, status, saved count, energy, path length) and
-    ``last_above`` (online settling metrics: the last step at which
-    |x1_i| > tol_i, and at which ||z1 - Delta|| > obs_tol), so splitting a run
-    into segments does not change a bit of it.  On a failure while sampling step
-    k (a function raised, G0 singular or not finite, u not finite) the sample at
-    t_k is saved as the last one (u and Delta as far as computed, NaN beyond).
+    Sampled data: at step k (t_k = k dt, dt the control period) the plant
+    functions and the law are sampled at (x(t_k), t_k) and u = -G0^-1 v is held
+    over [t_k, t_k + dt], over which plant (and the explicit observer) advance
+    by ``ip[IP_SUBSTEPS]`` Euler or RK4 substeps; an implicit observer is then
+    updated once from the measurement x2(t_k + dt).  Step ``nsteps`` only samples
+    (the final state).  Everything a later segment needs is carried in ``Y``
+    (state), ``G``/``ginv`` (a constant G0), ``up`` (the previous u), ``ic``/``fc``
+    (step, status, saved count, energy, path length, total variation of u,
+    steady-state max ||x1||), ``lw`` (a workspace of the implicit laws: the
+    radius roots last found, to warm-start the next) and ``last_above`` (online settling metrics: the
+    last step at which |x1_i| > tol_i, and at which ||z1 - Delta|| > obs_tol), so
+    splitting a run into segments does not change a bit of it.  On a failure
+    while sampling step k (a function raised, G0 singular or not finite, u not
+    finite) the sample at t_k is saved as the last one (u and Delta as far as
+    computed, NaN beyond).
     """
     n = Y.shape[1]
     use_obs = ip[IP_USE_OBS] != 0
@@ -254,8 +267,15 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
     cg0 = ip[IP_G0]
     cdist = ip[IP_DIST]
     claw = ip[IP_LAW]
+    msub = ip[IP_SUBSTEPS]
+    obs_implicit = ip[IP_OBS_IMPLICIT] != 0
+    obs_on = not obs_implicit
+    k_tv2 = ip[IP_K_TV2]
+    k_ss = ip[IP_K_SS]
+    online = ip[IP_ONLINE] != 0
     dt = fp[FP_DT]
     obs_tol = fp[FP_OBS_TOL]
+    hs = dt / msub
     x1 = Y[0]
     x2 = Y[1]
     z1 = Y[3]
@@ -264,6 +284,9 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
     gdiag = ic[IC_GDIAG] != 0
     energy = fc[FC_ENERGY]
     length = fc[FC_LENGTH]
+    tv = fc[FC_TV]
+    tv2 = fc[FC_TV2]
+    xmax = fc[FC_XMAX]
     j = ic[IC_SAVED]
     nsave = save_k.shape[0]
     status = ST_SUCCESS
@@ -306,9 +329,9 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
         stage = 3
         try:
             if use_obs:
-                LAW(claw, x1, x2, z1, fv, cp, v)
+                LAW(claw, x1, x2, z1, fv, cp, v, lw)
             else:
-                LAW(claw, x1, x2, d, fv, cp, v)  # ideal estimate: the true Delta
+                LAW(claw, x1, x2, d, fv, cp, v, lw)  # ideal estimate: the true Delta
         except Exception:  # noqa: BLE001
             failed = True
         if failed:
@@ -337,6 +360,24 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
             ee += e * e
         if ee > obs_tol * obs_tol:
             last_above[n] = k
+        if online:   # chattering index and steady-state accuracy, when the samples will not be kept
+            if k > 0:
+                du = 0.0
+                for i in range(n):
+                    q = u[i] - up[i]
+                    du += q * q
+                du = math.sqrt(du)
+                tv += du
+                if k > k_tv2:
+                    tv2 += du
+            for i in range(n):
+                up[i] = u[i]
+            if k >= k_ss:
+                xx = 0.0
+                for i in range(n):
+                    xx += x1[i] * x1[i]
+                if xx > xmax:
+                    xmax = xx
         if j < nsave and k == save_k[j]:
             _save(j, t, Y, u, d, energy, length, T_out, Y_out, U_out, D_out, E_out, L_out)
             j += 1
@@ -344,56 +385,43 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
             k += 1
             break
         uu = 0.0
-        vv = 0.0
         for i in range(n):
             uu += u[i] * u[i]
-            vv += x2[i] * x2[i]
         energy += uu * dt
-        length += math.sqrt(vv) * dt
-        # ---- integrate plant and observer over [t, t + dt] with u held
-        _deriv(Y, fv, G, d, u, og, K, 0)
+        if obs_implicit:   # the known part f0 + G0 u at t_k, for the observer's update at t_k + dt
+            for i in range(n):
+                acc = fv[i]
+                for jj in range(n):
+                    acc += G[i, jj] * u[jj]
+                kn[i] = acc
+        # ---- integrate plant (and an explicit observer) over [t, t + dt] with u held
         stage = 6
-        for s in range(1, nstages):
-            h = dt if s == 3 else 0.5 * dt
-            for r in range(4):
-                for i in range(n):
-                    Yt[r, i] = Y[r, i] + h * K[s - 1, r, i]
-            try:
-                F0(cf0, yt1, yt2, t + h, f0p, fv)
-            except Exception:  # noqa: BLE001
-                failed = True
-                where = W_F0
-            if not failed and not g0_const:
-                try:
-                    G0F(cg0, yt1, yt2, t + h, g0p, G)
-                except Exception:  # noqa: BLE001
-                    failed = True
-                    where = W_G0
-            if not failed:
-                try:
-                    DIST(cdist, yt1, yt2, t + h, dp, d)
-                except Exception:  # noqa: BLE001
-                    failed = True
-                    where = W_DIST
-            if failed:
-                break
-            _deriv(Yt, fv, G, d, u, og, K, s)
-        if failed:
-            status = ST_PLANT
-            break
-        if nstages == 1:
+        if nstages == 1 and msub == 1:   # the default, one Euler step: written out here, the hot path
+            vv = 0.0
+            for i in range(n):
+                vv += x2[i] * x2[i]
+            length += math.sqrt(vv) * dt
+            _deriv(Y, fv, G, d, u, og, K, 0, obs_on)
             for r in range(4):
                 for i in range(n):
                     Y[r, i] += dt * K[0, r, i]
         else:
-            for r in range(4):
-                for i in range(n):
-                    Y[r, i] += dt / 6.0 * (K[0, r, i] + 2.0 * K[1, r, i] + 2.0 * K[2, r, i] + K[3, r, i])
+            where, dlen = PERIOD(cf0, cg0, cdist, f0p, g0p, dp, g0_const, nstages, msub, t, hs, Y, Yt, fv, G, d,
+                                 u, og, K, obs_on)
+            length += dlen
+            failed = where != W_NONE
+        if failed:
+            status = ST_PLANT
+            break
         if not _finite2(Y):
             status = ST_DIVERGED
             stage = 7
             k += 1
             break
+        if obs_implicit and use_obs:
+            for i in range(n):
+                Y[2, i], Y[3, i] = _observer_implicit_component(Y[2, i], Y[3, i], x2[i], kn[i], dt,
+                                                                og[0], og[1], og[2], og[3])
         k += 1
     if status != ST_SUCCESS and stage < 6 and j < T_out.shape[0]:
         # the state at t_k is intact: keep it as the last sample
@@ -412,14 +440,84 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
     ic[IC_GDIAG] = 1 if gdiag else 0
     fc[FC_ENERGY] = energy
     fc[FC_LENGTH] = length
+    fc[FC_TV] = tv
+    fc[FC_TV2] = tv2
+    fc[FC_XMAX] = xmax
 
 
-def _many_source(f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, slot,
+def _period_source(cf0, cg0, cdist, f0p, g0p, dp, g0_const, nstages, msub, t, hs, Y, Yt, fv, G, d, u, og, K,
+                   obs_on):
+    """Integrate plant (and an explicit observer) over one control period in ``msub`` Euler or RK4 substeps.
+
+    u is held; f0, G0 (unless constant) and Delta are sampled again at every
+    substep and stage.  Returns (which function failed, W_NONE if none, the
+    path length over the period).  fv, G, d hold the samples at t on entry.
+    """
+    n = Y.shape[1]
+    x1 = Y[0]
+    x2 = Y[1]
+    yt1 = Yt[0]
+    yt2 = Yt[1]
+    length = 0.0
+    for q in range(msub):
+        tq = t + q * hs
+        if q > 0:
+            try:
+                F0(cf0, x1, x2, tq, f0p, fv)
+            except Exception:  # noqa: BLE001 - reported by the driver with the user's message
+                return W_F0, length
+            if not g0_const:
+                try:
+                    G0F(cg0, x1, x2, tq, g0p, G)
+                except Exception:  # noqa: BLE001
+                    return W_G0, length
+            try:
+                DIST(cdist, x1, x2, tq, dp, d)
+            except Exception:  # noqa: BLE001
+                return W_DIST, length
+        vv = 0.0
+        for i in range(n):
+            vv += x2[i] * x2[i]
+        length += math.sqrt(vv) * hs
+        _deriv(Y, fv, G, d, u, og, K, 0, obs_on)
+        for s in range(1, nstages):
+            h = hs if s == 3 else 0.5 * hs
+            for r in range(4):
+                for i in range(n):
+                    Yt[r, i] = Y[r, i] + h * K[s - 1, r, i]
+            try:
+                F0(cf0, yt1, yt2, tq + h, f0p, fv)
+            except Exception:  # noqa: BLE001
+                return W_F0, length
+            if not g0_const:
+                try:
+                    G0F(cg0, yt1, yt2, tq + h, g0p, G)
+                except Exception:  # noqa: BLE001
+                    return W_G0, length
+            try:
+                DIST(cdist, yt1, yt2, tq + h, dp, d)
+            except Exception:  # noqa: BLE001
+                return W_DIST, length
+            _deriv(Yt, fv, G, d, u, og, K, s, obs_on)
+        if nstages == 1:
+            for r in range(4):
+                for i in range(n):
+                    Y[r, i] += hs * K[0, r, i]
+        else:
+            for r in range(4):
+                for i in range(n):
+                    Y[r, i] += hs / 6.0 * (K[0, r, i] + 2.0 * K[1, r, i] + 2.0 * K[2, r, i] + K[3, r, i])
+        if not _finite2(Y):
+            break
+    return W_NONE, length
+
+
+def _many_source(f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, UP, LW, slot,
                  save_k, Tk, Yk, Uk, Dk, Ek, Lk, b0, b1):
     """Advance trajectories b0 .. b1-1 by one segment (compiled ``nogil``: threads run blocks in parallel).
 
     ``slot[b] >= 0`` keeps trajectory b's samples in row ``slot[b]`` of the save
-    arrays.  The work arrays are made here, per trajectory, so the loop itself
+    arrays.  The work arrays are made here, per block, so the loop itself
     allocates nothing.  One dispatcher serves ``simulate`` (one trajectory) and
     ``simulate_batch`` (blocks of trajectories on threads): one compile for both.
     """
@@ -432,6 +530,7 @@ def _many_source(f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, sl
     u = np.empty(n)
     K = np.empty((4, 4, n))
     Yt = np.empty((4, n))
+    kn = np.empty(n)
     e0 = np.empty(0)
     e1 = np.empty((0, n))
     e3 = np.empty((0, 4, n))
@@ -442,11 +541,11 @@ def _many_source(f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, sl
         cp = CP[b] if CP.shape[0] > 1 else CP[0]
         m = slot[b]
         if m >= 0:
-            LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b],
-                 save_k, Tk[m], Yk[m], Uk[m], Dk[m], Ek[m], Lk[m], fv, LU, d, v, u, K, Yt)
+            LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b], UP[b], LW[b],
+                 save_k, Tk[m], Yk[m], Uk[m], Dk[m], Ek[m], Lk[m], fv, LU, d, v, u, K, Yt, kn)
         else:
-            LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b],
-                 no_k, e0, e3, e1, e1, e0, e0, fv, LU, d, v, u, K, Yt)
+            LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b], UP[b], LW[b],
+                 no_k, e0, e3, e1, e1, e0, e0, fv, LU, d, v, u, K, Yt, kn)
 
 
 def _clone(fn, tag=None, **bind):
@@ -468,7 +567,16 @@ def _clone(fn, tag=None, **bind):
 # ---------------------------------------------------------------- built-ins
 # Imported here (not at the top) to keep the plant/controller modules free of
 # kernel imports; they only hold laws and plant functions.
-from .controllers import BUILTIN_LAWS, _ew_law, _sync_law, _zero_law  # noqa: E402
+from .controllers import (  # noqa: E402
+    BUILTIN_LAWS,
+    IMPLICIT_CODE,
+    LW_PER,
+    _ew_law,
+    _ew_law_implicit,
+    _sync_law,
+    _sync_law_implicit,
+    _zero_law,
+)
 from .plants import (  # noqa: E402
     BUILTIN_DIST,
     disturbance_takes_state,
@@ -500,11 +608,15 @@ def _builtin_dist(code, x1, x2, t, p, out):
 
 
 @njit_leaf(inline="always")
-def _builtin_law(code, x1, x2, zhat, f0v, cp, v):
+def _builtin_law(code, x1, x2, zhat, f0v, cp, v, lw):
     if code == 0:
         _sync_law(x1, x2, zhat, f0v, cp, v)
     elif code == 1:
         _ew_law(x1, x2, zhat, f0v, cp, v)
+    elif code == 3:
+        _sync_law_implicit(x1, x2, zhat, f0v, cp, v, lw)
+    elif code == 4:
+        _ew_law_implicit(x1, x2, zhat, f0v, cp, v, lw)
     else:
         _zero_law(x1, x2, zhat, f0v, cp, v)
 
@@ -525,7 +637,7 @@ def _user_state_dist_source(code, x1, x2, t, p, out):
     USER(x1, x2, t, p, out)
 
 
-def _user_law_source(code, x1, x2, zhat, f0v, cp, v):
+def _user_law_source(code, x1, x2, zhat, f0v, cp, v, lw):
     USER(x1, x2, zhat, f0v, cp, v)
 
 
@@ -537,8 +649,9 @@ _SLOTS = (  # (name in the template, built-in table, built-in dispatcher, adapte
 )
 
 #: the built-in loop, compiled without NRT reference counting (it allocates nothing; see ftsc._jit)
-loop_builtin = njit_leaf(_clone(_loop_source, "builtin", F0=_builtin_f0, G0F=_builtin_G0, DIST=_builtin_dist,
-                                LAW=_builtin_law))
+_BUILTIN_BIND = dict(F0=_builtin_f0, G0F=_builtin_G0, DIST=_builtin_dist, LAW=_builtin_law)
+period_builtin = njit_leaf(_clone(_period_source, "builtin", **_BUILTIN_BIND))
+loop_builtin = njit_leaf(_clone(_loop_source, "builtin", PERIOD=period_builtin, **_BUILTIN_BIND))
 many_builtin = njit(nogil=True)(_clone(_many_source, "builtin", LOOP=loop_builtin))
 
 
@@ -629,6 +742,7 @@ def _variant_for(fns, label) -> _Variant:
             bind[name] = numba.njit(inline="always")(src) if compiled else src
             ids.append(_function_identity(fn) if compiled else "python")
     if not compiled:
+        bind["PERIOD"] = _clone(_period_source, **bind)
         var = _Variant("python", _clone(_many_source, LOOP=_clone(_loop_source, **bind)), label)
     else:
         cache = all(i is not None for i in ids)
@@ -636,6 +750,7 @@ def _variant_for(fns, label) -> _Variant:
                                    "cannot be hashed, so it cannot be cached")
         tag = hashlib.sha256("|".join(i or "" for i in ids).encode()).hexdigest()[:16] if cache else None
         jit = dict(cache=cache, error_model="numpy")  # user functions may allocate: NRT stays on
+        bind["PERIOD"] = numba.njit(**jit)(_clone(_period_source, tag, **bind))
         loop = numba.njit(**jit)(_clone(_loop_source, tag, **bind))
         var = _Variant("compiled", numba.njit(nogil=True, **jit)(_clone(_many_source, tag, LOOP=loop)), label, note)
     _VARIANTS[key] = var
@@ -701,16 +816,26 @@ class Kernel:
 
     segment_seconds = 0.25   # wall time per segment: Ctrl-C is answered within about this
 
-    def __init__(self, plant, controller, observer_gains, method="euler", notify=sys.stderr):
+    def __init__(self, plant, controller, observer_gains, method="euler", notify=sys.stderr, *,
+                 discretization="explicit", substeps=1):
         self.plant = plant
         self.controller = controller
         fns = (plant.f0, plant.G0, plant.disturbance, controller.law)
         self.variant = _variant_for(fns, _label(plant, controller))
         self.codes = [int(table.get(fn, -1)) for fn, (_, table, _, _) in zip(fns, _SLOTS)]
+        self.implicit = discretization == "implicit"
+        if self.implicit:
+            if self.codes[3] < 0:
+                from ._checks import InputValueError
+                raise InputValueError(f"discretization='implicit' is built in for the paper's controllers; the "
+                                      f"law of controller {controller.name!r} is your own and runs as written "
+                                      "(use discretization='explicit')")
+            self.codes[3] = IMPLICIT_CODE[self.codes[3]]
         self.use_obs = observer_gains is not None
         self.og = (np.ascontiguousarray(observer_gains, float) if self.use_obs
                    else np.array([0.0, 0.0, 0.0, 2.0]))
         self.method = METHODS[method]
+        self.substeps = int(substeps)
         self.notify = notify
 
     @property
@@ -719,27 +844,42 @@ class Kernel:
         return self.variant.kind
 
     # ------------------------------------------------------------ packing
-    def _options(self, dt, nsteps, obs_tol):
+    def _options(self, dt, nsteps, obs_tol, online=False):
         ip = np.zeros(IP_LEN, np.int64)
         ip[IP_USE_OBS] = self.use_obs
         ip[IP_G0_CONST] = bool(self.plant.G0_constant)
         ip[IP_METHOD] = self.method
         ip[IP_NSTEPS] = nsteps
         ip[IP_F0:IP_LAW + 1] = self.codes
+        ip[IP_SUBSTEPS] = self.substeps
+        ip[IP_OBS_IMPLICIT] = self.implicit
+        ip[IP_K_TV2] = nsteps // 2                    # chattering index over the second half
+        ip[IP_K_SS] = int(math.ceil(0.9 * nsteps))    # steady-state accuracy over the last 10 %
+        ip[IP_ONLINE] = bool(online)
         fp = np.zeros(FP_LEN)
         fp[FP_DT] = dt
         fp[FP_OBS_TOL] = obs_tol
         return ip, fp
+
+    def _constants(self, CP, dt):
+        """The law's constants as the loop needs them: the implicit laws read h, log(h a), log(h b) after them."""
+        CP = np.ascontiguousarray(np.atleast_2d(CP), float)
+        if self.implicit and self.codes[3] != IMPLICIT_CODE[2]:
+            extra = np.column_stack([np.full(CP.shape[0], dt), np.log(dt * CP[:, 0]), np.log(dt * CP[:, 1]),
+                                     np.log(dt * CP[:, 7]), np.log(dt * CP[:, 8])])
+            CP = np.ascontiguousarray(np.concatenate([CP, extra], axis=1))
+        return CP
 
     @staticmethod
     def _state(Y0):
         B, _, n = Y0.shape
         return types.SimpleNamespace(
             Y=np.ascontiguousarray(Y0, float).copy(), G=np.zeros((B, n, n)), ginv=np.zeros((B, n)),
-            IC=np.zeros((B, IC_LEN), np.int64), FC=np.zeros((B, FC_LEN)), LAST=np.full((B, n + 1), -1, np.int64))
+            IC=np.zeros((B, IC_LEN), np.int64), FC=np.zeros((B, FC_LEN)), LAST=np.full((B, n + 1), -1, np.int64),
+            UP=np.zeros((B, n)), LW=np.full((B, LW_PER * n), np.nan))
 
     # ------------------------------------------------------------ running
-    def _go(self, Y0, DP, CP, dt, nsteps, tol, obs_tol, slot, save_k, out, threads):
+    def _go(self, Y0, DP, CP, dt, nsteps, tol, obs_tol, slot, save_k, out, threads, online=False):
         """Run every trajectory of ``Y0`` to the end, segment by segment, on ``threads`` threads.
 
         Each segment advances all unfinished trajectories by about
@@ -750,15 +890,16 @@ class Kernel:
         """
         st = self._state(Y0)
         B = Y0.shape[0]
-        ip, fp = self._options(dt, nsteps, obs_tol)
+        ip, fp = self._options(dt, nsteps, obs_tol, online)
         plant, many = self.plant, self.variant.many
         tolv = np.ascontiguousarray(tol, float)
         python = self.kind == "python"
         threads = 1 if python else max(1, min(threads, B))
         nblocks = 1 if threads == 1 else min(B, 4 * threads)
         edges = np.linspace(0, B, nblocks + 1).astype(int)
+        CP = self._constants(CP, dt)
         args = (plant.f0_params, plant.G0_params, DP, CP, self.og, ip, fp, tolv, st.Y, st.G, st.ginv,
-                st.IC, st.FC, st.LAST, slot, save_k, out.T, out.Y, out.U, out.D, out.E, out.L)
+                st.IC, st.FC, st.LAST, st.UP, st.LW, slot, save_k, out.T, out.Y, out.U, out.D, out.E, out.L)
 
         def block(i):
             many(*args, edges[i], edges[i + 1])
@@ -780,7 +921,8 @@ class Kernel:
                 while k_done < total:
                     k1 = min(total, k_done + seg)
                     ip[IP_K1] = k1
-                    snapshot = (st.Y.copy(), st.IC.copy(), st.FC.copy(), st.LAST.copy()) if python else None
+                    snapshot = ((st.Y.copy(), st.IC.copy(), st.FC.copy(), st.LAST.copy(), st.UP.copy(), st.LW.copy())
+                                if python else None)
                     t0 = time.perf_counter()
                     try:
                         if pool is None:
@@ -797,7 +939,7 @@ class Kernel:
                                 raise
                     except KeyboardInterrupt:
                         if snapshot is not None:  # an interpreted segment may stop mid-step: undo it
-                            st.Y[...], st.IC[...], st.FC[...], st.LAST[...] = snapshot
+                            st.Y[...], st.IC[...], st.FC[...], st.LAST[...], st.UP[...], st.LW[...] = snapshot
                         raise
                     el = time.perf_counter() - t0
                     k_done = k1
@@ -816,7 +958,7 @@ class Kernel:
                 pool.shutdown(wait=True)
         return self._finish(st, out, interrupted)
 
-    def run(self, y0, *, dt, nsteps, save_k, tol, obs_tol, dp=None, cp=None):
+    def run(self, y0, *, dt, nsteps, save_k, tol, obs_tol, dp=None, cp=None, online=False):
         """Simulate one trajectory from ``y0`` (4, n); returns a namespace of raw outputs (batch of one)."""
         n = y0.shape[1]
         dp = self.plant.disturbance_params if dp is None else dp
@@ -826,10 +968,11 @@ class Kernel:
                                     D=np.empty((1, cap, n)), E=np.empty((1, cap)), L=np.empty((1, cap)))
         raw = self._go(y0[None], np.ascontiguousarray(np.atleast_2d(dp), float),
                        np.ascontiguousarray(np.atleast_2d(cp), float), dt, nsteps, tol, obs_tol,
-                       np.zeros(1, np.int64), save_k, out, 1)
+                       np.zeros(1, np.int64), save_k, out, 1, online)
         return raw
 
-    def run_batch(self, Y0, *, dt, nsteps, tol, obs_tol, DP=None, CP=None, keep=(), save_k=None, threads=None):
+    def run_batch(self, Y0, *, dt, nsteps, tol, obs_tol, DP=None, CP=None, keep=(), save_k=None, threads=None,
+                  online=False):
         """Simulate B trajectories from ``Y0`` (B, 4, n) on ``threads`` threads; returns raw outputs."""
         B, _, n = Y0.shape
         DP = np.atleast_2d(self.plant.disturbance_params) if DP is None else DP
@@ -844,13 +987,14 @@ class Kernel:
                                     U=np.full((nk, cap, n), np.nan), D=np.full((nk, cap, n), np.nan),
                                     E=np.full((nk, cap), np.nan), L=np.full((nk, cap), np.nan))
         return self._go(Y0, DP, CP, dt, nsteps, tol, obs_tol, slot, save_k, out,
-                        default_threads() if threads is None else threads)
+                        default_threads() if threads is None else threads, online)
 
     @staticmethod
     def _finish(st, out, interrupted):
         return types.SimpleNamespace(
             status=st.IC[:, IC_STATUS].copy(), kfail=st.IC[:, IC_KFAIL].copy(), where=st.IC[:, IC_WHERE].copy(),
             saved=st.IC[:, IC_SAVED].copy(), energy=st.FC[:, FC_ENERGY].copy(), length=st.FC[:, FC_LENGTH].copy(),
+            tv=st.FC[:, FC_TV].copy(), tv2=st.FC[:, FC_TV2].copy(), xmax=np.sqrt(st.FC[:, FC_XMAX]),
             last_above=st.LAST, Y=st.Y, out=out, interrupted=interrupted)
 
     # ------------------------------------------------------------ messages

@@ -20,10 +20,10 @@ import numpy as np
 
 from . import _checks as C
 from ._checks import FTSCWarning, InputValueError
-from ._kernel import METHODS, Kernel, Status, status_name
+from ._kernel import DISCRETIZATIONS, METHODS, Kernel, Status, status_name
 from .controllers import Controller
 from .plants import AffinePlant
-from .simulate import SimulationResult, check_observer_for_plant, n_saved, resolve_loop, save_indices
+from .simulate import SimulationResult, check_observer_for_plant, n_saved, online_metrics, resolve_loop, save_indices
 
 __all__ = ["simulate_batch", "BatchResult"]
 
@@ -42,6 +42,8 @@ class BatchResult:
     t_fail : (B,) time of failure (NaN on success)
     messages : dict index -> message, for every trajectory that did not succeed
     kept : dict index -> SimulationResult for the trajectories asked for with ``keep``
+    chattering_index, chattering_index_second_half : (B,) TV(u)/T over the run and over its second half
+    steady_state_max_x1 : (B,) max ||x1|| over the last 10 % of the run
     """
 
     settling_times: np.ndarray
@@ -56,6 +58,9 @@ class BatchResult:
     T: float
     kept: dict
     messages: dict
+    chattering_index: np.ndarray = None
+    chattering_index_second_half: np.ndarray = None
+    steady_state_max_x1: np.ndarray = None
 
     @property
     def settling_time(self) -> np.ndarray:
@@ -88,7 +93,8 @@ def _times(last, nsteps, dt):
 def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *,
                    T: float, dt: float, z0_0=None, z1_0=None, method: str = "euler", tol: float = 1e-4,
                    observer_tol: float = 1e-2, disturbance_params=None, controller_params=None,
-                   keep=(), save_every: int = 100, threads: int | None = None) -> BatchResult:
+                   keep=(), save_every: int = 100, threads: int | None = None, discretization: str = "explicit",
+                   substeps: int = 1, chattering: bool = False) -> BatchResult:
     """Simulate B trajectories of one closed loop in parallel.
 
     Parameters
@@ -111,6 +117,12 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     threads : int, optional
         Threads that run blocks of trajectories in parallel (the compiled loop
         releases the GIL); default ``NUMBA_NUM_THREADS`` (the number of cores).
+    discretization, substeps
+        As for :func:`ftsc.simulate`.
+    chattering : bool
+        Also compute, online, each trajectory's chattering index TV(u)/T (over the
+        run and over its second half) and max ||x1|| over the last 10 % (a little
+        slower; NaN when off).
 
     Returns
     -------
@@ -133,6 +145,8 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     Z1 = np.zeros((B, n)) if z1_0 is None else C.matrix("z1_0", z1_0, n, B)
     T, dt, N = C.horizon(T, dt)
     C.choice("method", method, tuple(METHODS))
+    C.choice("discretization", discretization, DISCRETIZATIONS)
+    substeps = C.integer("substeps", substeps, lo=1, hi=10**6)
     tol = C.positive_number("tol", tol)
     observer_tol = C.positive_number("observer_tol", observer_tol)
     save_every = C.save_every(save_every)
@@ -161,10 +175,10 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     msg = check_observer_for_plant(observer, plant)
     if msg:
         warnings.warn(msg, FTSCWarning, stacklevel=2)
-    kernel = Kernel(plant, controller, gains, method)
+    kernel = Kernel(plant, controller, gains, method, discretization=discretization, substeps=substeps)
     Y0 = np.ascontiguousarray(np.stack([X1, X2, Z0, Z1], axis=1))
     raw = kernel.run_batch(Y0, dt=dt, nsteps=N, tol=np.full(n, tol), obs_tol=observer_tol, DP=DP, CP=CP,
-                           keep=keep, save_k=save_k, threads=threads)
+                           keep=keep, save_k=save_k, threads=threads, online=C.boolean("chattering", chattering))
     st = _times(raw.last_above[:, :n], N, dt)
     ot = _times(raw.last_above[:, n], N, dt)
     ok = raw.status == 0
@@ -187,7 +201,12 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
             path_length=o.L[m, :nsaved].copy(), status=status_name(raw.status[k]),
             message=messages.get(k, "batch trajectory"),
             t_fail=float("nan") if ok[k] else float(raw.kfail[k]) * dt, dt=dt, method=method,
-            save_every=int(save_every), controller=controller.name, meta={"batch_index": k, "plant": plant.name})
+            save_every=int(save_every), controller=controller.name,
+            meta={"batch_index": k, "plant": plant.name, "discretization": discretization, "substeps": substeps,
+                  "online": online_metrics(raw, k, T) if chattering else None})
+    nan = np.where(ok & bool(chattering), 1.0, np.nan)
     return BatchResult(settling_times=st, observer_settling_time=ot, energy=raw.energy, path_length=raw.length,
                        status=statuses, t_fail=np.where(ok, np.nan, raw.kfail * dt), tol=tol,
-                       observer_tol=observer_tol, dt=dt, T=T, kept=kept, messages=messages)
+                       observer_tol=observer_tol, dt=dt, T=T, kept=kept, messages=messages,
+                       chattering_index=raw.tv / T * nan, chattering_index_second_half=raw.tv2 / (0.5 * T) * nan,
+                       steady_state_max_x1=raw.xmax * nan)

@@ -22,6 +22,7 @@ from . import _checks as C
 from ._callcheck import check_out_function
 from ._checks import InputTypeError, InputValueError
 from ._jit import njit_leaf
+from .implicit import _implicit_root, _implicit_root_near
 from .params import FTSCParams, ReachingLaw, SlidingManifold
 from .signs import _abs_pow2, _norm, _pow_norm, _pow_norm2, _sig, _sign
 
@@ -187,8 +188,120 @@ def _zero_law(x1, x2, zhat, f0v, cp, v):
         v[i] = 0.0
 
 
-#: built-in laws and their integer codes in the built-in loop (see ftsc._kernel)
+# ------------------------------------------------------------ implicit (backward Euler)
+# The sampled-data laws: with the nominal one-step model x1+ = x1 + h x2, x2+ = x2 + h (f0 + G0 u + zhat), v is
+# chosen so that the next sliding variable is s+ = lambda s (the backward-Euler step of the reaching law, which
+# keeps its direction), with the switching manifold replaced by its own backward-Euler step
+#     s_s^h(x1) = (alpha1 rho^p1 + beta1 rho^g1) x1/||x1||,   rho + h (alpha1 rho^p1 + beta1 rho^g1) = ||x1||,
+# so that on s = 0 the position follows x1+ = (rho/||x1||) x1: the direction of x1 is kept exactly.  Then
+#     v = (s_s^h(x1 + h x2) - s_s^h(x1))/h + (alpha2 rho2^p2 + beta2 rho2^g2) s/||s|| + f0 + zhat,
+# which tends to (28) as h -> 0 (the difference quotient to ds_s/dt, rho2 to ||s||).  s_s^h is bounded by
+# ||x1||/h near the origin, so no epsilon-branch (35)-(36) or trigger s* is needed.
+
+
+@njit_leaf(inline="always")
+def _norm_axpy(x, a, y):
+    """||x + a y|| without allocating, safe from overflow and underflow like _norm."""
+    n = x.shape[0]
+    ss = 0.0
+    amax = 0.0
+    for i in range(n):
+        q = abs(x[i] + a * y[i])
+        ss += q * q
+        if q > amax:
+            amax = q
+    if amax == 0.0:
+        return 0.0
+    if amax > 1e-150 and amax < 1e150:
+        return math.sqrt(ss)
+    ss = 0.0
+    for i in range(n):
+        q = (x[i] + a * y[i]) / amax
+        ss += q * q
+    return amax * math.sqrt(ss)
+
+
+#: layout of the implicit laws' constants after the 11 of _pack: h and the logs of h alpha, h beta
+CP_H, CP_LA1, CP_LB1, CP_LA2, CP_LB2 = 11, 12, 13, 14, 15
+#: per component of the workspace of an implicit law (carried by the loop from step to step): the roots
+#: last found for the manifold (log r, log rho, 1 - rho/r, G') and for the reaching law (the same four)
+LW_PER = 8
+
+
+@njit_leaf(inline="always")
+def _root(r, lw, o, la, lb, p, g):
+    """1 - rho/r for the backward-Euler radius rho from r, warm-started from lw[o:o+4] (and stored back there)."""
+    if not (r > 0.0):
+        lw[o] = np.nan
+        return 0.0
+    lr = math.log(r)
+    if lw[o] == lw[o]:   # not NaN: a root is known from the last step
+        y, q, G1 = _implicit_root_near(lr, lw[o], lw[o + 1], lw[o + 2], lw[o + 3], la, lb, p, g)
+    else:
+        y, q, G1 = _implicit_root(lr, la, lb, p, g)
+    lw[o] = lr
+    lw[o + 1] = y
+    lw[o + 2] = q
+    lw[o + 3] = G1
+    return q
+
+
+@njit_leaf
+def _sync_law_implicit(x1, x2, zhat, f0v, cp, v, lw):
+    """Synchronized controller (28) discretized implicitly at the sampling period h = cp[11].
+
+    ``lw`` (2 x 4 entries used) warm-starts the radius solves: the manifold at x1
+    is the one solved last step at the predicted x1 + h x2 (exactly the same radius
+    under Euler), and the new prediction is one Halley step from it.
+    """
+    p1 = cp[2]
+    g1 = cp[3]
+    p2 = cp[9]
+    g2 = cp[10]
+    h = cp[CP_H]
+    la1 = cp[CP_LA1]
+    lb1 = cp[CP_LB1]
+    n = x1.shape[0]
+    # s_s^h(x1) = k1 x1: the root at ||x1||, warm-started from the prediction made at the last step
+    r1 = _norm(x1)
+    q1 = _root(r1, lw, 0, la1, lb1, p1, g1)
+    q1p = _root(_norm_axpy(x1, h, x2), lw, 0, la1, lb1, p1, g1)   # the predicted x1 + h x2, from that root
+    k1 = q1 / h
+    k1p = q1p / h
+    k2 = _root(_norm_axpy(x2, k1, x1), lw, 4, cp[CP_LA2], cp[CP_LB2], p2, g2) / h   # s = x2 + k1 x1
+    for i in range(n):
+        xp = x1[i] + h * x2[i]
+        v[i] = (k1p * xp - k1 * x1[i]) / h + k2 * (x2[i] + k1 * x1[i]) + f0v[i] + zhat[i]
+
+
+@njit_leaf
+def _ew_law_implicit(x1, x2, zhat, f0v, cp, v, lw):
+    """Element-wise controller (44) discretized implicitly, component by component (h = cp[11])."""
+    p1 = cp[2]
+    g1 = cp[3]
+    p2 = cp[9]
+    g2 = cp[10]
+    h = cp[CP_H]
+    la1 = cp[CP_LA1]
+    lb1 = cp[CP_LB1]
+    la2 = cp[CP_LA2]
+    lb2 = cp[CP_LB2]
+    for i in range(x1.shape[0]):
+        o = LW_PER * i
+        x = x1[i]
+        y = x2[i]
+        xp = x + h * y
+        k1 = _root(abs(x), lw, o, la1, lb1, p1, g1) / h
+        k1p = _root(abs(xp), lw, o, la1, lb1, p1, g1) / h
+        si = y + k1 * x
+        k2 = _root(abs(si), lw, o + 4, la2, lb2, p2, g2) / h
+        v[i] = (k1p * xp - k1 * x) / h + k2 * si + f0v[i] + zhat[i]
+
+
+#: built-in laws and their integer codes in the built-in loop (see ftsc._kernel); the implicit
+#: variants are not controllers of their own: the kernel selects them for discretization="implicit"
 BUILTIN_LAWS = {_sync_law: 0, _ew_law: 1, _zero_law: 2}
+IMPLICIT_CODE = {0: 3, 1: 4, 2: 2}
 
 
 # ------------------------------------------------------------ classes

@@ -36,15 +36,42 @@ __all__ = ["implicit_radius", "implicit_radius_log", "flow_time", "exact_flow_st
 
 
 @njit_leaf
+def _halley(y, lr, la, lb, p, g, maxit):
+    """Halley's method on G(y) = (e^y + a e^{py} + b e^{gy})/r - 1 from y; returns (y, 1 - rho/r, G'(y), converged)."""
+    tol = 4e-16 * (4.0 + abs(y) + abs(lr) + abs(la) + abs(lb))
+    up = 0.0
+    ug = 0.0
+    G1 = 1.0
+    d = 0.0
+    for _ in range(maxit):
+        a1 = y - lr
+        ap = la + p * y - lr
+        ag = lb + g * y - lr
+        u1 = math.exp(a1) if a1 > -40.0 else 0.0     # a term below e^-40 of r changes nothing
+        up = math.exp(ap) if ap > -40.0 else 0.0
+        ug = math.exp(ag) if ag > -40.0 else 0.0
+        G = u1 + up + ug - 1.0
+        G1 = u1 + p * up + g * ug
+        G2 = u1 + p * p * up + g * g * ug
+        d = 2.0 * G * G1 / (2.0 * G1 * G1 - G * G2)
+        y -= d
+        if not (abs(d) > tol):
+            # the terms at the final y, from those at the last iterate (d is at the rounding level)
+            return y, up * (1.0 - p * d) + ug * (1.0 - g * d), G1, True
+    return y, up * (1.0 - p * d) + ug * (1.0 - g * d), G1, False
+
+
+@njit_leaf
 def _implicit_root(lr, la, lb, p, g):
-    """(log rho, 1 - rho/r) for the root of rho + a rho^p + b rho^g = r, given lr = log r, la = log a, lb = log b.
+    """(log rho, 1 - rho/r, G') for the root of rho + a rho^p + b rho^g = r; lr = log r, la = log a, lb = log b.
 
     a, b > 0; 0 < p < 1 < g.  Everything is scaled by r and kept in logarithms,
     so any r works, however tiny or large (rho may underflow to 0; its log does
     not), and 1 - rho/r = (a rho^p + b rho^g)/r comes without cancellation.
-    Starts at the smallest of the three radii where one term alone equals r
-    (the function is >= r there) and runs Newton on the convex increasing
-    G(y) = (e^y + a e^{py} + b e^{gy})/r - 1, which falls monotonically onto the root.
+    Starts at the smallest of the three radii where one term alone equals r (the
+    function is >= r there) and runs Halley's method on the convex increasing
+    G(y) = (e^y + a e^{py} + b e^{gy})/r - 1 until the step is at the rounding
+    level of y.  G' = d lr / d log rho at the root, for a warm start of a nearby r.
     """
     y = lr
     yp = (lr - la) / p
@@ -53,24 +80,24 @@ def _implicit_root(lr, la, lb, p, g):
     yg = (lr - lb) / g
     if yg < y:
         y = yg
-    for _ in range(100):
-        u1 = math.exp(y - lr)
-        up = math.exp(la + p * y - lr)
-        ug = math.exp(lb + g * y - lr)
-        d = (u1 + up + ug - 1.0) / (u1 + p * up + g * ug)
-        y -= d
-        if not (abs(d) > 1e-15):
-            break
-    return y, math.exp(la + p * y - lr) + math.exp(lb + g * y - lr)
+    y, q, G1, _ = _halley(y, lr, la, lb, p, g, 60)
+    return y, q, G1
 
 
-@njit_leaf(inline="always")
-def _step_gain(r, h, alpha, beta, p, g):
-    """(alpha rho^p + beta rho^g)/r = (1 - rho/r)/h, rho the backward-Euler radius from r (0 at r = 0)."""
-    if not (r > 0.0):
-        return 0.0
-    _, q = _implicit_root(math.log(r), math.log(h * alpha), math.log(h * beta), p, g)
-    return q / h
+@njit_leaf
+def _implicit_root_near(lr, lr0, y0, q0, G10, la, lb, p, g):
+    """The root for log r = lr, warm-started from the root (y0, q0, G10) known for log r = lr0.
+
+    The same r (a position that the previous step predicted exactly) reuses it; a
+    nearby one starts from the first-order estimate y0 + (lr - lr0)/G', one or two
+    Halley steps away; a failure to converge falls back to the cold start.
+    """
+    if lr == lr0:
+        return y0, q0, G10
+    y, q, G1, ok = _halley(y0 + (lr - lr0) / G10, lr, la, lb, p, g, 6)
+    if ok:
+        return y, q, G1
+    return _implicit_root(lr, la, lb, p, g)
 
 
 def implicit_radius(r, h, alpha, beta, p, g) -> float:
@@ -105,7 +132,7 @@ def implicit_radius(r, h, alpha, beta, p, g) -> float:
 
 def implicit_radius_log(log_r, h, alpha, beta, p, g) -> float:
     """log of :func:`implicit_radius`, from log r (so it works for radii beyond the range of a float)."""
-    y, _ = _implicit_root(float(log_r), math.log(h * alpha), math.log(h * beta), float(p), float(g))
+    y, _, _ = _implicit_root(float(log_r), math.log(h * alpha), math.log(h * beta), float(p), float(g))
     return y
 
 

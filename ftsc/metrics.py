@@ -31,6 +31,7 @@ __all__ = [
     "observer_settling_time",
     "observer_tolerance",
     "summarize",
+    "chattering",
 ]
 
 
@@ -190,4 +191,29 @@ def summarize(result, tol=1e-4, rel=1e-3, observer_tol=1e-2) -> dict:
         "observer_settling_time": num(observer_settling_time(result, observer_tol)) if result.success else None,
         "final_x1": result.x1[-1].tolist(),
         "final_x2": result.x2[-1].tolist(),
+        **chattering(result),
     }
+
+
+def chattering(result) -> dict:
+    """Chattering index TV(u)/T over the run and over its second half, and max ||x1|| over the last 10 %.
+
+    TV(u) = sum_k ||u(t_{k+1}) - u(t_k)|| (Euclidean norm) over the control
+    samples: the path length of the control vector, per second.  For the
+    Table 2 disturbance the ideal control u = -Delta/2 needs about 0.3 /s.  A run from :func:`ftsc.simulate` carries these
+    computed online at every control step (exact whatever ``save_every``);
+    otherwise they are computed from the saved samples.  The steady-state
+    accuracy is the largest ||x1|| over the last 10 % of the run.
+    """
+    online = (result.meta or {}).get("online")
+    if online and result.success:
+        return {k: float(v) for k, v in online.items()}
+    if not result.success or len(result.t) < 2:
+        return {"chattering_index": None, "chattering_index_second_half": None, "steady_state_max_x1": None}
+    t = np.asarray(result.t)
+    T = float(t[-1] - t[0])
+    du = np.linalg.norm(np.diff(result.u, axis=0), axis=1)
+    half = t[1:] > t[0] + 0.5 * T
+    tail = t >= t[0] + 0.9 * T
+    return {"chattering_index": float(du.sum() / T), "chattering_index_second_half": float(du[half].sum() / (0.5 * T)),
+            "steady_state_max_x1": float(np.linalg.norm(result.x1[tail], axis=1).max())}

@@ -21,6 +21,7 @@ import numpy as np
 
 from ._checks import InputTypeError, InputValueError
 from ._jit import njit_leaf
+from .implicit import _implicit_root
 from .params import ObserverGains
 
 __all__ = ["observer_rhs", "observer_gains_array", "IdealEstimate", "estimator_gains"]
@@ -68,6 +69,31 @@ def _observer_component(e, z1, known, k1, k2, k3, lam):
     if e < 0.0:
         return k1 * sq + k2 * pl + known + z1, k3
     return -k1 * sq - k2 * pl + known + z1, -k3
+
+
+@njit_leaf(inline="always")
+def _observer_implicit_component(z0, z1, x2new, known, h, k1, k2, k3, lam):
+    """One component of the implicit (backward-Euler) step of (13) over a sampling period h.
+
+    With the measurement x2new = x2(t_{k+1}) and the known part ``known`` = f0 + G0 u
+    held over the period, the step
+        z0+ = z0 + h (-k1 sig^(1/2)(e+) - k2 sig^lam(e+) + known + z1+),   z1+ = z1 - h k3 Sign(e+),
+    e+ = z0+ - x2new, has the unique solution: with w = z0 + h known + h z1 - x2new,
+    e+ = 0 and Sign(0) = w/(h^2 k3) (the projection onto [-1, 1]) when |w| <= h^2 k3,
+    else |e+| + h k1 |e+|^(1/2) + h k2 |e+|^lam = |w| - h^2 k3 with the sign of w.
+    Returns (z0+, z1+).  Near convergence z1+ = z1 - w/h: the estimate follows the
+    disturbance without the O(k3 h) chattering of the explicit step.
+    """
+    w = z0 + h * known + h * z1 - x2new
+    c = h * h * k3
+    aw = abs(w)
+    if aw <= c:
+        return x2new, z1 - w / h
+    y, _, _ = _implicit_root(math.log(aw - c), math.log(h * k1), math.log(h * k2), 0.5, lam)
+    e = math.exp(y)
+    if w > 0.0:
+        return x2new + e, z1 - h * k3
+    return x2new - e, z1 + h * k3
 
 
 @njit_leaf

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _checks as C
 from ._checks import FTSCWarning, InputTypeError
-from ._kernel import METHODS, Kernel, Status, status_name
+from ._kernel import DISCRETIZATIONS, METHODS, Kernel, Status, status_name
 from .bounds import observer_constants
 from .controllers import Controller
 from .observer import estimator_gains
@@ -289,7 +289,7 @@ def save_indices(N: int, save_every: int) -> np.ndarray:
 
 def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *,
              T: float, dt: float, z0_0=None, z1_0=None, method: str = "euler",
-             save_every: int = 1) -> SimulationResult:
+             save_every: int = 1, discretization: str = "explicit", substeps: int = 1) -> SimulationResult:
     """Simulate the closed loop of plant (7), observer (13) and a controller.
 
     Parameters
@@ -314,6 +314,18 @@ def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *
         Integrator for plant and observer with the control held over the step.
     save_every : int
         Keep every ``save_every``-th step (the last step is always kept).
+    discretization : {'explicit', 'implicit'}
+        How the sampled-data controller evaluates the laws every ``dt``:
+        ``'explicit'`` holds the continuous-time laws evaluated at the sample
+        (the paper's simulation); ``'implicit'`` uses their backward-Euler
+        discretization at the period ``dt`` -- the reaching law (28) or (44), the
+        switching manifold and the observer (13), whose sign term is resolved by
+        projection -- which keeps the direction of s and x1 exactly at every step,
+        does not overshoot at any ``dt`` and does not chatter (see
+        :mod:`ftsc.implicit`).  The paper's controllers only.
+    substeps : int
+        Integration substeps of the plant (and of the explicit observer) per control
+        period, with the control held: ``dt/substeps`` is the integration step.
 
     Returns
     -------
@@ -347,6 +359,8 @@ def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *
     z1_0 = np.zeros(n) if z1_0 is None else C.vector("z1_0", z1_0, n, dims)
     T, dt, N = C.horizon(T, dt)
     C.choice("method", method, tuple(METHODS))
+    C.choice("discretization", discretization, DISCRETIZATIONS)
+    substeps = C.integer("substeps", substeps, lo=1, hi=10**6)
     save_every = C.save_every(save_every)
     ns = n_saved(N, save_every)
     C.check_memory(8.0 * (ns + 1) * (6 * n + 4), f"keeping {ns:,} samples of n = {n}", "raise save_every or shorten T")
@@ -357,9 +371,10 @@ def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *
     msg = check_observer_for_plant(observer, plant)
     if msg:
         warnings.warn(msg, FTSCWarning, stacklevel=2)
-    kernel = Kernel(plant, controller, gains, method)
+    kernel = Kernel(plant, controller, gains, method, discretization=discretization, substeps=substeps)
     y0 = np.stack([x1_0, x2_0, z0_0, z1_0])
-    raw = kernel.run(y0, dt=dt, nsteps=N, save_k=save_k, tol=np.full(n, np.inf), obs_tol=np.inf)
+    online = save_every > 1   # with every step saved, the chattering metrics come from the samples (exactly)
+    raw = kernel.run(y0, dt=dt, nsteps=N, save_k=save_k, tol=np.full(n, np.inf), obs_tol=np.inf, online=online)
     code = int(raw.status[0])
     nsaved = int(raw.saved[0])
     st = status_name(code)
@@ -377,6 +392,14 @@ def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *
         t_fail=t_fail, dt=dt, method=method, save_every=save_every, controller=controller.name,
         meta={"plant": plant.name, "n": n, "T": T, "observer": (None if gains is None else
               {"k1": observer.k1, "k2": observer.k2, "k3": observer.k3, "lam": observer.lam}),
-              "controller_constants": controller.cp.tolist()},
+              "controller_constants": controller.cp.tolist(), "discretization": discretization,
+              "substeps": substeps, "online": online_metrics(raw, 0, T) if online else None},
     )
+
+
+def online_metrics(raw, b, T) -> dict:
+    """The loop's online metrics of trajectory b: chattering index TV(u)/T, over the run and its second half,
+    and the steady-state accuracy max ||x1|| over the last 10 % of the run."""
+    return {"chattering_index": float(raw.tv[b] / T), "chattering_index_second_half": float(raw.tv2[b] / (0.5 * T)),
+            "steady_state_max_x1": float(raw.xmax[b])}
 
