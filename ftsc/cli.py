@@ -263,7 +263,8 @@ def _cmd_simulate(args) -> int:
         from .simulate import result_path
         out_path = result_path(args.out)   # checked before the run, not after it
     res = simulate(plant, ctrl, params.observer, np.array(args.x1), np.array(args.x2),
-                   T=args.T, dt=args.dt, method=args.method, save_every=args.save_every)
+                   T=args.T, dt=args.dt, method=args.method, save_every=args.save_every,
+                   discretization=args.discretization, substeps=args.substeps)
     summary = summarize(res, tol=args.tol)
     if out_path is not None:
         res.meta["params"] = params.to_flat()
@@ -317,9 +318,25 @@ def _cmd_reproduce(args) -> int:
 def _cmd_design(args) -> int:
     from .design import design_for_deadline
 
+    import warnings
+
     params = _params_from(args)
     plant = _plant_from(args) if args.plant != "table2" else None
-    d = design_for_deadline(params, args.deadline, observer_share=args.observer_share, plant=plant)
+    radius = args.radius if args.radius is not None or args.dt is None else 100.0
+    if args.radius is not None and args.dt is None:
+        raise UsageError("--radius is the ball of the --dt check: give --dt (the control period) too")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")           # the overshoot is reported below, in one place
+        d = design_for_deadline(params, args.deadline, observer_share=args.observer_share, plant=plant,
+                                dt=args.dt, radius=radius)
+    if d.overshoot and args.discretization != "implicit":
+        text = (f"explicit Euler at --dt {args.dt:g} overshoots on the ball R = {radius:g}: "
+                + "; ".join(o.text(args.dt) for o in d.overshoot)
+                + f". The implicit discretization does not overshoot at any dt: use it (--discretization implicit "
+                  f"in simulate and montecarlo), or a --dt <= {min(o.dt_max for o in d.overshoot):.3g} s")
+        if args.discretization is None:
+            raise UsageError(text + "; or pass --discretization explicit to accept the risk")
+        print(f"ftsc: warning: {text}", file=sys.stderr)
     if args.json:
         print(json.dumps(d.as_dict()))
         return 0
@@ -418,7 +435,8 @@ def _cmd_montecarlo(args) -> int:
     controller = args.controller if args.controller in ("sync", "elementwise") else _controller_from(args, params)
     kw = dict(T=args.T, dt=args.dt, seed=args.seed, sphere=args.sphere, x2_radius=args.x2_radius,
               z0_radius=args.z0_radius, tol=args.tol, bound=args.bound, chunk=args.chunk, progress=progress,
-              scheduler=args.scheduler, wait=args.wait)
+              scheduler=args.scheduler, wait=args.wait, method=args.method, discretization=args.discretization,
+              substeps=args.substeps)
     if args.sweep:
         rows = mc.radius_sweep(plant, controller, params, args.sweep, args.n, out=args.out, **kw)
         out = {"sweep": rows}
@@ -453,6 +471,17 @@ def _cmd_montecarlo(args) -> int:
 # ------------------------------------------------------------------ main ----
 
 
+def _add_sampling_flags(p) -> None:
+    p.add_argument("--method", choices=["euler", "rk4"], default="euler",
+                   help="integrator of the plant (and the explicit observer) over a substep, control held "
+                        "(default: euler)")
+    p.add_argument("--discretization", choices=["explicit", "implicit"], default="explicit",
+                   help="the sampled-data laws: explicit (the continuous laws held, as in the paper) or implicit "
+                        "(backward Euler: no overshoot at any dt, no chattering) (default: explicit)")
+    p.add_argument("--substeps", type=_pos_int, default=1,
+                   help="integration substeps of the plant per control period (default: 1)")
+
+
 def _add_plant_flags(p) -> None:
     p.add_argument("--plant", default="table2", metavar="PLANT",
                    help="built-in plant (" + ", ".join(BUILTIN_PLANTS) + ") or MODULE:ATTRIBUTE or "
@@ -479,10 +508,10 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--x1", type=_vector, required=True, help="initial x1, e.g. 1,2,3 (required)")
     ps.add_argument("--x2", type=_vector, default=None, help="initial x2 (default: 0)")
     ps.add_argument("--T", type=_positive, default=10.0, help="horizon in s (default: 10)")
-    ps.add_argument("--dt", type=_positive, default=1e-4, help="fixed step in s (default: 1e-4)")
+    ps.add_argument("--dt", type=_positive, default=1e-4,
+                    help="control period in s: u is computed every dt and held (default: 1e-4)")
     ps.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance on |x1,i| (default: 1e-4)")
-    ps.add_argument("--method", choices=["euler", "rk4"], default="euler",
-                    help="integrator of plant and observer over a step, control held (default: euler)")
+    _add_sampling_flags(ps)
     ps.add_argument("--save-every", type=_pos_int, default=1, dest="save_every",
                     help="keep every N-th step (default: 1)")
     ps.add_argument("--out", default=None, help="save the run to this .npz file (default: not saved)")
@@ -508,6 +537,14 @@ def build_parser() -> argparse.ArgumentParser:
                          "MODULE:ATTRIBUTE (default: table2)")
     pd.add_argument("--observer-share", dest="observer_share", type=_num, default=0.25,
                     help="largest share of the deadline left to the observer bound T_ob (default: 0.25)")
+    pd.add_argument("--dt", type=_positive, default=None,
+                    help="the control period the gains will run at: check that explicit Euler does not overshoot "
+                         "on the ball of --radius (default: no check)")
+    pd.add_argument("--radius", type=_positive, default=None,
+                    help="radius R of the initial states for the --dt check (default: 100 with --dt)")
+    pd.add_argument("--discretization", choices=["explicit", "implicit"], default=None,
+                    help="the laws the gains will run with: with --dt, a predicted overshoot refuses the design "
+                         "unless this is given (explicit: warn only; implicit: no overshoot) (default: not given)")
     pd.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     _add_param_flags(pd)
     pd.set_defaults(func=_cmd_design)
@@ -519,7 +556,8 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--sweep", type=_vector, default=None, help="radii for a sweep, e.g. 1,10,100,1000")
     _add_plant_flags(pm)
     pm.add_argument("--T", type=_positive, default=10.0, help="horizon in s, at least the bound (default: 10)")
-    pm.add_argument("--dt", type=_positive, default=1e-4, help="fixed step in s (default: 1e-4)")
+    pm.add_argument("--dt", type=_positive, default=1e-4, help="control period in s (default: 1e-4)")
+    _add_sampling_flags(pm)
     pm.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance on |x1,i| (default: 1e-4)")
     pm.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the initial states (default: 0)")
     pm.add_argument("--sphere", action="store_true",

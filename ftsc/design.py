@@ -22,7 +22,7 @@ from . import _checks as C
 from ._checks import InputTypeError, InputValueError
 from .params import FTSCParams
 
-__all__ = ["design_for_deadline", "Design"]
+__all__ = ["design_for_deadline", "Design", "explicit_overshoot", "Overshoot"]
 
 
 @dataclass(frozen=True)
@@ -35,11 +35,17 @@ class Design:
     T_ob: float
     controller_scale: float
     observer_scale: float
+    dt: float | None = None
+    radius: float | None = None
+    overshoot: tuple = ()
 
     def as_dict(self) -> dict:
         return {"deadline": self.deadline, "T_c": self.T_c, "T_ob": self.T_ob,
                 "controller_scale": self.controller_scale, "observer_scale": self.observer_scale,
-                "params": self.params.to_flat()}
+                "params": self.params.to_flat(), "dt": self.dt, "radius": self.radius,
+                "explicit_overshoot": [{"law": o.law, "radius": o.radius,
+                                        "r_hi": None if math.isnan(o.r_hi) else o.r_hi, "dt_max": o.dt_max}
+                                       for o in self.overshoot]}
 
     def controller(self, kind: str = "sync"):
         """The designed controller: ``"sync"`` (28) or ``"elementwise"`` (44) with the scaled gains."""
@@ -60,6 +66,52 @@ class Design:
         return run_montecarlo(plant, controller, self.params, n, radius, T=T, dt=dt, **kw)
 
 
+@dataclass(frozen=True)
+class Overshoot:
+    """Where explicit Euler at the control period ``dt`` overshoots a law on the ball of initial states."""
+
+    law: str            # "manifold (29)", "reaching law (28)", "observer (13)"
+    radius: float       # the largest radius the ball reaches for this law's variable
+    r_hi: float         # above this radius one explicit step overshoots zero (nan: at every radius)
+    dt_max: float       # the largest period without that overshoot at ``radius``
+
+    def text(self, dt) -> str:
+        where = "at every radius" if math.isnan(self.r_hi) else f"above {self.r_hi:.4g}"
+        return (f"the {self.law} overshoots {where}, and the ball reaches {self.radius:.4g} "
+                f"(explicit Euler needs dt <= {self.dt_max:.3g} s there, dt = {dt:g} s)")
+
+
+def explicit_overshoot(params: FTSCParams, dt, radius, *, x2_radius=None, z0_radius=None) -> list[Overshoot]:
+    """Laws whose explicit Euler step at period ``dt`` overshoots zero somewhere on the ball of initial states.
+
+    One explicit step of dr/dt = -(alpha r^p + beta r^g) overshoots zero when
+    dt (alpha r^(p-1) + beta r^(g-1)) > 1; at a large radius the overshoot grows
+    from step to step and the run can diverge.  Checked at the largest radius the
+    ball of initial states reaches for each law: ||x1|| <= R for the manifold
+    (29), ||s(0)|| <= R_x2 + alpha1 R^p1 + beta1 R^g1 for the reaching law (28), and
+    ||z0(0) - x2(0)|| <= R_z0 for the observer (13).  The implicit discretization
+    does not overshoot at any dt.
+    """
+    from .implicit import explicit_overshoot_radius
+
+    dt = C.positive_number("dt", dt)
+    R = C.positive_number("radius", radius)
+    R2 = R if x2_radius is None else C.nonnegative_number("x2_radius", x2_radius)
+    R0 = R if z0_radius is None else C.nonnegative_number("z0_radius", z0_radius)
+    m, r, o = params.manifold, params.reaching, params.observer
+    S = R2 + m.alpha1 * R ** m.p1 + m.beta1 * R ** m.g1
+    found = []
+    for law, rad, (a, b, p, g) in (("manifold (29)", R, (m.alpha1, m.beta1, m.p1, m.g1)),
+                                   ("reaching law (28)", S, (r.alpha2, r.beta2, r.p2, r.g2)),
+                                   ("observer (13)", R0, (o.k1, o.k2, 0.5, o.lam))):
+        if rad <= 0:
+            continue
+        r_lo, r_hi = explicit_overshoot_radius(dt, a, b, p, g)
+        if math.isnan(r_hi) or rad > r_hi:
+            found.append(Overshoot(law, rad, r_hi, 1.0 / (a * rad ** (p - 1) + b * rad ** (g - 1))))
+    return found
+
+
 def _scale_observer(p: FTSCParams, s: float) -> FTSCParams:
     o = p.observer
     return p.replace(k1=s * o.k1, k2=s * o.k2, k3=s * o.k3)
@@ -73,7 +125,7 @@ def _t_ob(p: FTSCParams, s: float) -> float:
 
 
 def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: float = 0.25,
-                        plant=None) -> Design:
+                        plant=None, dt=None, radius=None, x2_radius=None, z0_radius=None) -> Design:
     """Scale the gains of ``params`` so that the bound T_c (37) equals ``deadline``.
 
     The observer gets at most ``observer_share`` of the deadline: if its bound
@@ -86,7 +138,11 @@ def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: 
 
     With ``plant``, the plant's declared sup ||dDelta/dt|| is checked against
     delta first (Assumption 1): a design for a disturbance the bound does not
-    cover is refused.
+    cover is refused.  With ``dt`` (the control period) and ``radius`` (of the
+    initial states), the designed gains are checked for an explicit Euler step
+    that overshoots on that ball (:func:`explicit_overshoot`): ``Design.overshoot``
+    lists where, and a warning says so -- the implicit discretization has no such
+    limit (``ftsc design`` refuses unless ``--discretization`` is given).
 
     Raises
     ------
@@ -125,5 +181,20 @@ def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: 
     m, r = p_obs.manifold, p_obs.reaching
     out = p_obs.replace(alpha1=kappa * m.alpha1, beta1=kappa * m.beta1,
                         alpha2=kappa * r.alpha2, beta2=kappa * r.beta2)
+    over = ()
+    if dt is not None or radius is not None:
+        if dt is None or radius is None:
+            raise InputValueError("the sample-rate check needs both dt (the control period) and radius (of the "
+                                  "initial states)")
+        over = tuple(explicit_overshoot(out, dt, radius, x2_radius=x2_radius, z0_radius=z0_radius))
+        if over:
+            import warnings
+
+            from ._checks import FTSCWarning
+            warnings.warn(f"explicit Euler at dt = {dt:g} s overshoots on the ball R = {radius:g}: "
+                          + "; ".join(o.text(dt) for o in over)
+                          + ". Use discretization='implicit' (no overshoot at any dt) or a smaller dt.",
+                          FTSCWarning, stacklevel=2)
     return Design(params=out, deadline=D, T_c=out.controller_bound().T_c, T_ob=T_ob,
-                  controller_scale=kappa, observer_scale=s_obs)
+                  controller_scale=kappa, observer_scale=s_obs, dt=None if dt is None else float(dt),
+                  radius=None if radius is None else float(radius), overshoot=over)

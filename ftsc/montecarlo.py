@@ -237,7 +237,9 @@ def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Co
                                            delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2))
     obs_tol = observer_tolerance(params.observer.k3, spec["dt"], n=plant.n)
     br = simulate_batch(plant, controller, params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
-                        T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol, threads=threads)
+                        T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol, threads=threads,
+                        method=spec.get("method", "euler"), discretization=spec.get("discretization", "explicit"),
+                        substeps=spec.get("substeps", 1))
     if np.any(br.status == Status.INTERRUPTED):
         raise KeyboardInterrupt
     return {"x1_0": X1, "x2_0": X2, "z0_0": Z0, "z1_0": Z1, "settling_times": br.settling_times,
@@ -265,7 +267,8 @@ def _resolve_controller(controller, params: FTSCParams):
 
 def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, radius: float, *, T=10.0, dt=1e-4,
                    seed=0, sphere=False, x2_radius=None, z0_radius=None, tol=1e-4, bound=None, chunk=1000,
-                   progress=sys.stderr, out=None, scheduler=None, wait=False) -> MonteCarloResult:
+                   progress=sys.stderr, out=None, scheduler=None, wait=False, method="euler",
+                   discretization="explicit", substeps=1) -> MonteCarloResult:
     """Certify a settling-time bound for ``plant`` and ``controller`` over ``n`` random initial states.
 
     Parameters
@@ -294,6 +297,9 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
         refused); ``scheduler`` is a Dask address ``tcp://host:port`` or
         ``"local"`` (``None``: this process).  A folder another live run holds
         is refused (naming its PID) unless ``wait``, which queues behind it.
+    method, discretization, substeps
+        As for :func:`ftsc.simulate`: the integrator, the explicit or implicit
+        sampled-data laws, the integration substeps per control period ``dt``.
 
     Returns
     -------
@@ -327,6 +333,10 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
         from .distributed import parse_address
         parse_address(scheduler)
     wait = C.boolean("wait", wait)
+    from ._kernel import DISCRETIZATIONS, METHODS
+    C.choice("method", method, tuple(METHODS))
+    C.choice("discretization", discretization, DISCRETIZATIONS)
+    substeps = C.integer("substeps", substeps, lo=1, hi=10**6)
     n_dim = plant.n
     C.check_memory(n * (8.0 * (5 * n_dim + 2) + 64), f"the results of n = {n:,} trajectories",
                    "split the run into several smaller ones (e.g. with other seeds)")
@@ -337,6 +347,8 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
                               "between T and the bound could not be told from one that never settles; "
                               f"use T >= {math.ceil(bound * 10) / 10:g}")
     spec = _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radius, z0_radius, tol, chunk)
+    if (method, discretization, substeps) != ("euler", "explicit", 1):   # (the defaults keep older manifests valid)
+        spec.update(method=method, discretization=discretization, substeps=substeps)
     starts = list(range(0, n, chunk))
     sizes = [min(chunk, n - s) for s in starts]
     label = f"monte carlo ({controller.name}, R = {radius:g})"
