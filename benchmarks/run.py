@@ -227,6 +227,19 @@ def main():
     res["single_ns_per_step"] = t_single / N * 1e9
     res["single_10s_run_s"] = t_single
 
+    print("implicit against explicit laws, 1e6 steps each ...", flush=True)
+    res["implicit"] = {}
+    for kind in ("sync", "elementwise"):
+        c = ftsc.table2_controller(kind, P)
+        per = {}
+        for disc in ("explicit", "implicit"):
+            ftsc.simulate(PLANT, c, P.observer, X1, X2, T=0.01, dt=1e-5, discretization=disc)
+            t, _ = best(lambda c=c, disc=disc: ftsc.simulate(PLANT, c, P.observer, X1, X2, T=10.0, dt=1e-5,
+                                                              save_every=N, discretization=disc))
+            per[disc] = t / N * 1e9
+        res["implicit"][kind] = {"explicit_ns_per_step": per["explicit"], "implicit_ns_per_step": per["implicit"],
+                                 "ratio": per["implicit"] / per["explicit"]}
+
     print("batch 1000 x 1e5 steps ...", flush=True)
     rng = np.random.default_rng(0)
     B, steps = 1000, 10**5
@@ -265,7 +278,7 @@ def main():
     res["speedup_vs_numpy_loop"] = (nl["wall_s"] / steps_np) / (t_single / N)
     res["targets"] = {"single_ns_per_step": 150, "batch_traj_steps_per_s": 25e6, "speedup_vs_solve_ivp": 1000,
                       "user_first_call_warm_simulate_s": 2.0, "user_first_call_warm_batch_s": 3.0,
-                      "user_cold_compile_s": 15.0}
+                      "user_cold_compile_s": 15.0, "implicit_over_explicit_step": 2.0}
     res["accuracy_note"] = (f"max |x1 - x1_ref| at t = {T_CMP} s against ftsc at dt = 1e-6; adaptive baselines "
                             "evaluate the law continuously, ftsc samples and holds it")
 
@@ -296,6 +309,9 @@ def main():
     print(f"  compiled loop for the arm: {co['warm_simulate']['ns_per_step']:.0f} ns/step; plain Python plant: "
           f"{co['python_plant_us_per_step']:.1f} us/step; a plant with no source file (typed at the prompt) compiles "
           f"in every process: {', '.join(f'{t:.1f}' for t in co['no_source_each_process_s'])} s")
+    for kind, v in res["implicit"].items():
+        print(f"implicit step ({kind}): {v['implicit_ns_per_step']:.0f} ns vs explicit {v['explicit_ns_per_step']:.0f} ns"
+              f" = {v['ratio']:.2f}x   target <= 2x   ({'met' if v['ratio'] <= 2.0 else 'NOT met'})")
     print(f"{'implementation':<30}{'speed':<34}{'wall':<36}{'err@0.02s':<11}ratio")
     for r in rows:
         print(f"{r[0]:<30}{r[1]:<34}{r[2]:<36}{r[3]:<11}{r[4]}")

@@ -1,9 +1,11 @@
 """ftsc: fixed-time-synchronized control (Jiang, Ge, Ji, Li).
 
 Public API (everything else is private).  The submodules ``ftsc.batch``,
-``ftsc.montecarlo``, ``ftsc.design``, ``ftsc.plots``, ``ftsc.metrics`` and
-``ftsc.paper`` are reachable as attributes after ``import ftsc`` (loaded on
-first use); importing ftsc never changes the matplotlib backend.
+``ftsc.montecarlo``, ``ftsc.design``, ``ftsc.plots``, ``ftsc.metrics``,
+``ftsc.implicit``, ``ftsc.sampling`` and ``ftsc.paper`` are reachable as
+attributes after ``import ftsc`` (loaded on first use), and so are
+``simulate_batch``, ``run_montecarlo`` and ``design_for_deadline``; importing
+ftsc never changes the matplotlib backend.
 """
 
 import importlib as _importlib
@@ -42,19 +44,23 @@ from .plants import AffinePlant, SinusoidalDisturbance, linear_plant, table2_dis
 from ._kernel import Status
 from .simulate import SimulationResult, simulate
 
-_SUBMODULES = ("batch", "montecarlo", "design", "plots", "metrics", "paper", "checkpoint", "distributed", "cli")
+_SUBMODULES = ("batch", "montecarlo", "design", "plots", "metrics", "paper", "checkpoint", "distributed", "cli",
+               "implicit", "sampling")
+#: names loaded from their submodule on first use
+_LAZY = {"simulate_batch": "batch", "BatchResult": "batch", "run_montecarlo": "montecarlo",
+         "MonteCarloResult": "montecarlo", "design_for_deadline": "design", "Design": "design"}
 
 
 def __getattr__(name):
     if name in _SUBMODULES:
         return _importlib.import_module(f".{name}", __name__)
-    if name in ("simulate_batch", "BatchResult"):
-        return getattr(_importlib.import_module(".batch", __name__), name)
+    if name in _LAZY:
+        return getattr(_importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'ftsc' has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_SUBMODULES) | {"simulate_batch", "BatchResult"})
+    return sorted(set(globals()) | set(_SUBMODULES) | set(_LAZY))
 
 
 __all__ = [
@@ -67,6 +73,7 @@ __all__ = [
     "Controller", "SynchronizedController", "ElementwiseController", "ZeroInput", "table2_controller",
     "AffinePlant", "SinusoidalDisturbance", "linear_plant", "table2_plant", "table2_disturbance",
     "simulate", "SimulationResult", "Status", "simulate_batch", "BatchResult",
+    "run_montecarlo", "MonteCarloResult", "design_for_deadline", "Design",
     "InputError", "InputValueError", "InputTypeError", "FTSCWarning",
     "__version__",
 ]

@@ -201,6 +201,15 @@ def _deriv(Y, fv, G, d, u, og, K, s, obs_on):
             K[s, 3, i] = 0.0
 
 
+@njit_leaf
+def _observer_implicit_step(Y, kn, dt, og):
+    """The implicit observer's update over one period from the measurement x2 = Y[1] (called, not inlined:
+    compiled once for every plant)."""
+    for i in range(Y.shape[1]):
+        Y[2, i], Y[3, i] = _observer_implicit_component(Y[2, i], Y[3, i], Y[1, i], kn[i], dt,
+                                                        og[0], og[1], og[2], og[3])
+
+
 @njit_leaf(inline="always")
 def _finite(a):
     for i in range(a.shape[0]):
@@ -419,9 +428,7 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
             k += 1
             break
         if obs_implicit and use_obs:
-            for i in range(n):
-                Y[2, i], Y[3, i] = _observer_implicit_component(Y[2, i], Y[3, i], x2[i], kn[i], dt,
-                                                                og[0], og[1], og[2], og[3])
+            _observer_implicit_step(Y, kn, dt, og)
         k += 1
     if status != ST_SUCCESS and stage < 6 and j < T_out.shape[0]:
         # the state at t_k is intact: keep it as the last sample
@@ -454,50 +461,36 @@ def _period_source(cf0, cg0, cdist, f0p, g0p, dp, g0_const, nstages, msub, t, hs
     path length over the period).  fv, G, d hold the samples at t on entry.
     """
     n = Y.shape[1]
-    x1 = Y[0]
-    x2 = Y[1]
     yt1 = Yt[0]
     yt2 = Yt[1]
     length = 0.0
     for q in range(msub):
         tq = t + q * hs
-        if q > 0:
-            try:
-                F0(cf0, x1, x2, tq, f0p, fv)
-            except Exception:  # noqa: BLE001 - reported by the driver with the user's message
-                return W_F0, length
-            if not g0_const:
-                try:
-                    G0F(cg0, x1, x2, tq, g0p, G)
-                except Exception:  # noqa: BLE001
-                    return W_G0, length
-            try:
-                DIST(cdist, x1, x2, tq, dp, d)
-            except Exception:  # noqa: BLE001
-                return W_DIST, length
         vv = 0.0
         for i in range(n):
-            vv += x2[i] * x2[i]
+            vv += Y[1, i] * Y[1, i]
         length += math.sqrt(vv) * hs
-        _deriv(Y, fv, G, d, u, og, K, 0, obs_on)
-        for s in range(1, nstages):
-            h = hs if s == 3 else 0.5 * hs
+        for s in range(nstages):
+            # the point of stage s: Y itself (s = 0), else Y + h K[s-1]; one evaluation site, so each user
+            # function is compiled into this function once
+            h = 0.0 if s == 0 else (hs if s == 3 else 0.5 * hs)
             for r in range(4):
                 for i in range(n):
-                    Yt[r, i] = Y[r, i] + h * K[s - 1, r, i]
-            try:
-                F0(cf0, yt1, yt2, tq + h, f0p, fv)
-            except Exception:  # noqa: BLE001
-                return W_F0, length
-            if not g0_const:
+                    Yt[r, i] = Y[r, i] if s == 0 else Y[r, i] + h * K[s - 1, r, i]
+            if q > 0 or s > 0:     # (at q = s = 0, fv, G, d hold the samples at t already)
                 try:
-                    G0F(cg0, yt1, yt2, tq + h, g0p, G)
+                    F0(cf0, yt1, yt2, tq + h, f0p, fv)
+                except Exception:  # noqa: BLE001 - reported by the driver with the user's message
+                    return W_F0, length
+                if not g0_const:
+                    try:
+                        G0F(cg0, yt1, yt2, tq + h, g0p, G)
+                    except Exception:  # noqa: BLE001
+                        return W_G0, length
+                try:
+                    DIST(cdist, yt1, yt2, tq + h, dp, d)
                 except Exception:  # noqa: BLE001
-                    return W_G0, length
-            try:
-                DIST(cdist, yt1, yt2, tq + h, dp, d)
-            except Exception:  # noqa: BLE001
-                return W_DIST, length
+                    return W_DIST, length
             _deriv(Yt, fv, G, d, u, og, K, s, obs_on)
         if nstages == 1:
             for r in range(4):
@@ -902,7 +895,11 @@ class Kernel:
                 st.IC, st.FC, st.LAST, st.UP, st.LW, slot, save_k, out.T, out.Y, out.U, out.D, out.E, out.L)
 
         def block(i):
-            many(*args, edges[i], edges[i + 1])
+            if python:   # the interpreted loop's own overflow on a diverging run is reported as `diverged`
+                with np.errstate(over="ignore", invalid="ignore"):
+                    many(*args, edges[i], edges[i + 1])
+            else:
+                many(*args, edges[i], edges[i + 1])
 
         total = nsteps + 1
         seg = 16 if python else min(total, 4096 // B + 64)

@@ -112,8 +112,9 @@ class ChunkStore:
         Wait for another run's lock instead of refusing.
     """
 
-    def __init__(self, folder, manifest: dict, sizes=(), note=None, wait=False):
+    def __init__(self, folder, manifest: dict, sizes=(), note=None, wait=False, defaults=None):
         self.folder = Path(folder)
+        self._defaults = dict(defaults or {})     # values a manifest leaves out (named in a mismatch)
         self.chunks = self.folder / "chunks"
         try:
             self.chunks.mkdir(parents=True, exist_ok=True)
@@ -150,7 +151,8 @@ class ChunkStore:
                                        "cannot be matched to a run without it) or choose another --out") from None
             if old != self.manifest:
                 keys = sorted(k for k in set(old) | set(self.manifest) if old.get(k) != self.manifest.get(k))
-                diff = "; ".join(f"{k}: folder has {old.get(k)!r}, this run has {self.manifest.get(k)!r}"
+                val = lambda d, k: d.get(k, self._defaults.get(k))  # noqa: E731
+                diff = "; ".join(f"{k}: folder has {val(old, k)!r}, this run has {val(self.manifest, k)!r}"
                                  for k in keys)
                 raise ManifestMismatch(f"{self.folder} holds a different run ({diff}); "
                                        "use another --out or remove the folder")

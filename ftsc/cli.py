@@ -59,6 +59,10 @@ _PARAM_HELP = {
 
 def _add_param_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("parameters (paper symbols; fractions like 7/13 accepted)")
+    g.add_argument("--params", default=None, metavar="FILE.json",
+                   help="start from the parameters in this JSON file: the output of ftsc design --json or "
+                        "ftsc bounds --json, or an object of all 15 parameters; the flags below override it "
+                        "(default: Table 2)")
     t2 = table2().to_flat()
     for name in FLAT_NAMES:
         default = (f"{t2[name]:.6g}, fitted so that (49)-(50) give the printed bounds; Table 2 has none"
@@ -67,9 +71,31 @@ def _add_param_flags(p: argparse.ArgumentParser) -> None:
                        help=f"{_PARAM_HELP[name]} (default: {default})")
 
 
+def _params_file(path):
+    """The parameters of a JSON file: ``{"params": {...}}`` (design/bounds --json) or the flat object itself."""
+    from .params import FTSCParams
+
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except OSError as e:
+        raise UsageError(f"--params {path}: cannot read it ({e.strerror})") from None
+    except ValueError as e:
+        raise UsageError(f"--params {path}: not JSON ({e})") from None
+    flat = data.get("params", data) if isinstance(data, dict) else None
+    if not isinstance(flat, dict):
+        raise UsageError(f"--params {path}: expected a JSON object of the parameters (or one with a 'params' "
+                         "object, as ftsc design --json writes)")
+    try:
+        return FTSCParams.from_flat(**{str(k): v for k, v in flat.items()})
+    except InputError as e:
+        raise UsageError(f"--params {path}: {e}") from None
+
+
 def _params_from(args):
     over = {k: getattr(args, k) for k in FLAT_NAMES if getattr(args, k, None) is not None}
-    return table2().replace(**over)
+    base = _params_file(args.params) if getattr(args, "params", None) else table2()
+    return base.replace(**over)
 
 
 # ---------------------------------------------------------------- bounds ----
@@ -312,6 +338,26 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+# ----------------------------------------------------------------- study ----
+
+
+def _cmd_study_sampling(args) -> int:
+    from .sampling import write_sampling
+
+    formats = [f.strip() for f in args.formats.split(",") if f.strip()]
+    progress = (lambda *a: None) if args.json else (lambda msg: print(msg, file=sys.stderr))
+    s = write_sampling(args.out, formats=formats, periods=list(args.periods), T=args.T, substeps=args.substeps,
+                       method=args.method, deadline=args.deadline, deadline_n=args.n,
+                       deadline_radius=args.radius, deadline_h=args.deadline_dt, progress=progress)
+    if args.json:
+        print(json.dumps(s, allow_nan=False))
+        return 0
+    for v in s["verdicts"]:
+        print(f"{'holds' if v['holds'] else 'DOES NOT HOLD'}: {v['claim']}: {v['ours']}")
+    print(f"wrote {args.out}/sampling.md, sampling.json and fig_sampling.{formats[0]}")
+    return 0
+
+
 # ---------------------------------------------------------------- design ----
 
 
@@ -389,8 +435,10 @@ def _print_montecarlo(s, plant, args, shown=5) -> None:
         print(f"settling time at tol {args.tol:g}: none of the trajectories settled by T")
     else:
         q = s["quantiles"]
-        print(f"settling time at tol {args.tol:g}: max {f(s['max_settling_time'], 3)} s, median {f(q['q50'], 3)} s, "
-              f"q90 {f(q['q90'], 3)} s, q99 {f(q['q99'], 3)} s")
+        of = (f" (of the {s['n'] - s['diverged'] - s['not_settled_by_T']} that settled)"
+              if s["diverged"] or s["not_settled_by_T"] else "")
+        print(f"settling time at tol {args.tol:g}{of}: max {f(s['max_settling_time'], 3)} s, median "
+              f"{f(q['q50'], 3)} s, q90 {f(q['q90'], 3)} s, q99 {f(q['q99'], 3)} s")
     tight = "n/a (nothing settled)" if s["tightness"] is None else f(s["tightness"], 3)
     print(f"bounds: T_c (37) = {f(s['T_c'], 3)} s, T_c-bar (50) = {f(s['T_c_classical'], 3)} s; "
           f"tightness max/T_c = {tight}")
@@ -408,7 +456,8 @@ def _print_montecarlo(s, plant, args, shown=5) -> None:
         total = s["violations"] if kind == "violation" else s["diverged"]
         if total > shown:
             where = f"{args.out}/montecarlo.json" if args.out else "the --json output"
-            print(f"  ... and {total - shown} more {kind}s (the first 100 with their initial states in {where})")
+            what = {"violation": "violations", "stopped": "stopped early"}[kind]
+            print(f"  ... and {total - shown} more {what} (the first 100 with their initial states in {where})")
     if args.out:
         print(f"wrote {args.out}/montecarlo.json and {args.out}/montecarlo_hist.png")
 
@@ -530,6 +579,31 @@ def build_parser() -> argparse.ArgumentParser:
                          "(default: refuse)")
     pr.set_defaults(func=_cmd_reproduce)
 
+    pst = sub.add_parser("study", help="studies beyond the paper (see: ftsc study sampling --help)")
+    sst = pst.add_subparsers(dest="study", required=True, metavar="STUDY", help="the study to run")
+    pss = sst.add_parser("sampling", help="explicit vs implicit laws on a digital controller (control period h), "
+                                          "and a deadline design at a given h by Monte Carlo")
+    pss.add_argument("--out", default="results/sampling", help="output folder (default: results/sampling)")
+    pss.add_argument("--periods", type=_vector, default=[1e-2, 1e-3, 1e-4],
+                     help="control periods h in s, comma-separated (default: 0.01,0.001,0.0001)")
+    pss.add_argument("--T", type=_positive, default=10.0, help="horizon in s (default: 10)")
+    pss.add_argument("--method", choices=["euler", "rk4"], default="rk4",
+                     help="integrator of the plant per substep (default: rk4)")
+    pss.add_argument("--substeps", type=_pos_int, default=10,
+                     help="integration substeps per control period (default: 10)")
+    pss.add_argument("--deadline", type=_positive, default=0.3,
+                     help="deadline D in s of the design checked by Monte Carlo (default: 0.3)")
+    pss.add_argument("--deadline-dt", dest="deadline_dt", type=_positive, default=1e-4,
+                     help="control period of the design check in s (default: 0.0001)")
+    pss.add_argument("--radius", type=_positive, default=1e3,
+                     help="radius of the initial states of the design check (default: 1000)")
+    pss.add_argument("--n", type=_pos_int, default=200,
+                     help="trajectories of the design check (default: 200)")
+    pss.add_argument("--formats", default="png,pdf",
+                     help="figure formats, comma-separated from png, pdf, svg (default: png,pdf)")
+    pss.add_argument("--json", action="store_true", help="print the summary as one JSON object (default: text)")
+    pss.set_defaults(func=_cmd_study_sampling)
+
     pd = sub.add_parser("design", help="scale the gains so that the bound T_c (37) meets a deadline")
     pd.add_argument("--deadline", type=_positive, required=True, help="required settling-time bound in s (required)")
     pd.add_argument("--plant", default="table2", metavar="PLANT",
@@ -594,6 +668,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("ftsc: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:             # e.g. `ftsc bounds | head`: the reader left; say nothing more
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -224,6 +224,10 @@ def _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radi
             "loop": loop_identity(plant, controller), "ftsc_sampling": 2}
 
 
+#: the sampled-data options a run's manifest leaves out when they have these values
+SAMPLING_DEFAULTS = {"method": "euler", "discretization": "explicit", "substeps": 1}
+
+
 def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Controller, threads=None) -> dict:
     """Simulate trajectories ``start .. start + m - 1`` of a run (top-level: runs on Dask workers too).
 
@@ -238,8 +242,7 @@ def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Co
     obs_tol = observer_tolerance(params.observer.k3, spec["dt"], n=plant.n)
     br = simulate_batch(plant, controller, params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
                         T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol, threads=threads,
-                        method=spec.get("method", "euler"), discretization=spec.get("discretization", "explicit"),
-                        substeps=spec.get("substeps", 1))
+                        **{k: spec.get(k, v) for k, v in SAMPLING_DEFAULTS.items()})
     if np.any(br.status == Status.INTERRUPTED):
         raise KeyboardInterrupt
     return {"x1_0": X1, "x2_0": X2, "z0_0": Z0, "z1_0": Z1, "settling_times": br.settling_times,
@@ -347,7 +350,7 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
                               "between T and the bound could not be told from one that never settles; "
                               f"use T >= {math.ceil(bound * 10) / 10:g}")
     spec = _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radius, z0_radius, tol, chunk)
-    if (method, discretization, substeps) != ("euler", "explicit", 1):   # (the defaults keep older manifests valid)
+    if (method, discretization, substeps) != tuple(SAMPLING_DEFAULTS.values()):   # older manifests stay valid
         spec.update(method=method, discretization=discretization, substeps=substeps)
     starts = list(range(0, n, chunk))
     sizes = [min(chunk, n - s) for s in starts]
@@ -359,7 +362,8 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
                                            delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2))
     plant.check(X1[0], X2[0], 0.0)
     controller.check(X1[0], X2[0], Z1[0], plant.eval_f0(X1[0], X2[0], 0.0))
-    store = ChunkStore(out, spec, sizes=sizes, note=prog.note, wait=wait) if out is not None else None
+    store = (ChunkStore(out, spec, sizes=sizes, note=prog.note, wait=wait, defaults=SAMPLING_DEFAULTS)
+             if out is not None else None)
     results: dict[int, dict] = {}
     if store is not None:
         for c in range(len(starts)):

@@ -65,6 +65,10 @@ TOL = 1e-4          # arrival level of Fig. 2
 REL_TOL = 1e-3      # relative tolerance for the synchronization spread
 OBS_TOL = 1e-2      # ||z1 - Delta|| level at which the observer counts as settled
 MARKER = ".ftsc-reproduction"
+#: trajectories of the sampled-data study's deadline-design check (ftsc.sampling)
+SAMPLING_N = 200
+#: the sampled-data study's figure
+SAMPLING_FIGURE = "fig8_sampling"
 FIG7_SAMPLES = (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0, 1e3)
 #: x1,3(0) values at which reading A shows the element-wise arrival saturating
 SATURATION_X13 = (30.0, 100.0, 1e4)
@@ -206,17 +210,19 @@ def _reading(sync, ew, params, plant, dt, obs_tol, z1_0):
 
 
 def compute(*, dt=1e-5, T=20.0, save_every=None, progress=print, fig7_points=241, energy_table=True,
-            energy_n=ENERGY_N):
+            energy_n=ENERGY_N, sampling=True, sampling_n=SAMPLING_N):
     """Run the simulations and compute every number of Section 4, for readings A and B.
 
     Returns ``(summary, runs, fig7)`` with ``runs = {"sync": ..., "elementwise": ...}`` (reading A; the
-    figures), and ``fig7 = (varpi, ratio)``.  ``summary["B"]`` holds reading B.
+    figures), and ``fig7 = (varpi, ratio)``.  ``summary["B"]`` holds reading B.  With ``sampling``, the
+    sampled-data study of :mod:`ftsc.sampling` (its design check on ``sampling_n`` trajectories) is in
+    ``summary["sampling"]`` and, with its runs, in ``runs["sampling_study"]``.
     """
     params = table2()
     plant = table2_plant()
     if save_every is None:
         save_every = max(1, int(round(1e-4 / dt)))
-    steps = 7 if energy_table else 6
+    steps = (7 if energy_table else 6) + (1 if sampling else 0)
     runs = {}
     for i, (name, cls) in enumerate((("sync", SynchronizedController), ("elementwise", ElementwiseController))):
         n_steps = int(round(T / dt))
@@ -252,6 +258,13 @@ def compute(*, dt=1e-5, T=20.0, save_every=None, progress=print, fig7_points=241
         progress(f"[5/{steps}] energy of both controllers from {energy_n} random states per radius "
                  f"(seed {ENERGY_SEED}, T = {ENERGY_T:g} s, dt = {ENERGY_DT:g} s) ...")
         energy = _energy_table(plant, params, progress, energy_n)
+    study = None
+    if sampling:
+        from .sampling import sampling_study, study_json
+
+        progress(f"[{steps - 2}/{steps}] the sampled-data study ({sampling_n} states for its design check):")
+        study = sampling_study(deadline_n=sampling_n, progress=progress)
+        runs["sampling_study"] = study
     progress(f"[{steps - 1}/{steps}] bounds (49)-(50) and the Fig. 7 sweep ...")
     cb, cl = params.controller_bound(), params.classical_controller_bound()
     printed = params.classical_controller_bound(printed_observer_term=True)
@@ -276,6 +289,7 @@ def compute(*, dt=1e-5, T=20.0, save_every=None, progress=print, fig7_points=241
                                   "dt": ENERGY_DT, "x2_0": 0.0, "z1_0": 0.0},
         "fig7_varpi": w.tolist(), "fig7_ratio": ratio.tolist(), "fig7_samples": samples,
         "fig7_min_ratio": float(ratio.min()), "fig7_argmin": float(w[int(np.argmin(ratio))]),
+        "sampling": None if study is None else study_json(study),
     }
     return summary, runs, (w, ratio)
 
@@ -557,7 +571,14 @@ def _report(s: dict, rows: list[dict], fmt0: str) -> str:
     L.append(f"**Observer.** ||z1 - Delta|| stays below {s['observer_tol']:g} from t_ob = "
              f"{_fmt(s['observer_settling_time'])} s on (measured), well inside the bound T_ob (14) = "
              f"{s['T_ob']:.4f} s at sigma = {s['sigma']:g} ({s['T_ob_at_sigma_run']:.4f} s at the run's own "
-             f"{s['sigma_run']:.3f}). With explicit Euler the sign term leaves a chattering residue of order k3 dt.\n")
+             f"{s['sigma_run']:.3f}). With explicit Euler the sign term leaves a chattering residue of order k3 dt"
+             + (" (the sampled-data study below shows the implicit observer without it).\n" if s.get("sampling")
+                else ".\n"))
+    if s.get("sampling"):
+        from .sampling import sampling_report
+
+        L.append(sampling_report(s["sampling"], f"{SAMPLING_FIGURE}.{fmt0}"))
+        L.append("Also as a command of its own: `ftsc study sampling --out results/sampling`.\n")
     L.append("## Verdict thresholds\n")
     L.append("| threshold | value | reason |")
     L.append("|---|---|---|")
@@ -641,7 +662,8 @@ def _install(tmp: Path, out: Path) -> None:
 
 
 def reproduce(out="results/paper", *, dt=1e-5, T=20.0, formats=("png", "pdf"), force=False,
-              progress=print, fig7_points=241, energy_table=True, energy_n=ENERGY_N) -> dict:
+              progress=print, fig7_points=241, energy_table=True, energy_n=ENERGY_N, sampling=True,
+              sampling_n=SAMPLING_N) -> dict:
     """Reproduce Section 4 into ``out``; returns the summary.
 
     The folder is written to a temporary sibling and moved into place at the end,
@@ -669,17 +691,19 @@ def reproduce(out="results/paper", *, dt=1e-5, T=20.0, formats=("png", "pdf"), f
         raise ReproduceError(f"cannot create {parent}: {e.strerror}") from None
     lock = _lock(out)
     try:
-        return _reproduce(out, dt, T, formats, force, progress, fig7_points, energy_table, energy_n)
+        return _reproduce(out, dt, T, formats, force, progress, fig7_points, energy_table, energy_n, sampling,
+                          sampling_n)
     finally:
         os.close(lock)
 
 
-def _reproduce(out, dt, T, formats, force, progress, fig7_points, energy_table, energy_n):
+def _reproduce(out, dt, T, formats, force, progress, fig7_points, energy_table, energy_n, sampling, sampling_n):
     tmp = _prepare(out, force)
     try:
         summary, runs, (w, ratio) = compute(dt=dt, T=T, progress=progress, fig7_points=fig7_points,
-                                            energy_table=energy_table, energy_n=energy_n)
-        n = 7 if energy_table else 6
+                                            energy_table=energy_table, energy_n=energy_n, sampling=sampling,
+                                            sampling_n=sampling_n)
+        n = (7 if energy_table else 6) + (1 if sampling else 0)
         progress(f"[{n}/{n}] figures ({', '.join(formats)}), summary.json, report.md ...")
         from . import plots
         import matplotlib.pyplot as plt
@@ -697,6 +721,9 @@ def _reproduce(out, dt, T, formats, force, progress, fig7_points, energy_table, 
             "fig6_bounds": plots.plot_bounds(sync, summary["T_c"], summary["T_c_classical"], TOL),
             "fig7_bound_ratio": plots.plot_bound_ratio(w, ratio),
         }
+        if sampling:
+            from .sampling import plot_sampling
+            figs[SAMPLING_FIGURE] = plot_sampling(runs["sampling_study"])
         for name, fig in figs.items():
             for f in formats:
                 fig.savefig(tmp / f"{name}.{f}", dpi=150 if f == "png" else None)

@@ -106,6 +106,37 @@ def cli_cases(tmp: Path) -> list[list[str]]:
     cases += [["montecarlo", "--n", "2"], ["montecarlo", "--n", "2", "--radius", "1", "--sweep", "1,2"],
               mc + ["--out", str(a_file)], mc + ["--out", "/proc/ftsc-no/out"], mc + ["--plant", "nosuch"],
               mc + ["--controller", "numpy:pi"], mc + ["--T", "10", "--dt", "3e-4"]]
+    # sampled-data options (the control period, the laws' discretization, substeps) wherever they exist
+    for base in (sim, mc):
+        for v in ["exact", "", "Implicit", "1"]:
+            cases.append(base + ["--discretization", v])
+        for v in ["0", "-1", "1.5", "abc", ""]:
+            cases.append(base + ["--substeps", v])
+    cases += [sim + ["--dt", "0", "--discretization", "implicit"], sim + ["--dt", "-1e-3", "--substeps", "4"],
+              sim + ["--method", "rk45", "--discretization", "implicit"],
+              sim + ["--controller", str(tmp / "nosuch.py") + ":C", "--discretization", "implicit"]]
+    des3 = des + ["--deadline", "0.3"]
+    cases += [des3 + ["--dt", "1e-4", "--radius", "1e3"],            # predicted explicit overshoot: refused
+              des3 + ["--radius", "1e3"], des3 + ["--dt", "0"], des3 + ["--dt", "abc"], des3 + ["--dt", "1e-4",
+              "--radius", "0"], des3 + ["--dt", "1e-4", "--discretization", "exact"], des3 + ["--dt", "-1"]]
+    st = ["study", "sampling", "--out", str(tmp / "study")]
+    for flag, vals in (("--periods", ["0", "-1e-3", "1e-3,abc", "", "1e-3,,1e-4", "5", "1,2,3,4,5,6,7"]),
+                       ("--T", ["0", "abc", "-1"]), ("--substeps", ["0", "1.5"]), ("--method", ["rk45"]),
+                       ("--deadline", ["0", "nan"]), ("--deadline-dt", ["0", "inf"]), ("--radius", ["0", "-1"]),
+                       ("--n", ["0", "2.5"]), ("--formats", ["gif", ",,", ""]),
+                       ("--out", [str(a_file), "/proc/ftsc-no/out", ""])):
+        for v in vals:
+            cases.append(st + [flag, v])
+    cases += [["study"], ["study", "nosuch"], st + ["--nosuchflag"]]
+    # --params FILE.json
+    for name, text in (("notjson", "{"), ("list", "[1, 2]"), ("partial", '{"params": {"k1": 10}}'),
+                       ("badvalue", '{"k1": "ten", "k2": 50}'), ("nested", '{"params": [1]}'), ("empty", "")):
+        f = tmp / f"params_{name}.json"
+        f.write_text(text)
+        for sub, base in subs.items():
+            cases.append([sub, *base, "--params", str(f)])
+    cases += [["bounds", "--params", str(tmp / "no-such.json")], ["bounds", "--params", str(a_dir)],
+              ["bounds", "--params"]]
     cases += [[], ["nosuchcommand"], ["bounds", "--nosuchflag"], ["--version-x"], ["bounds", "--k1"]]
     return cases
 
@@ -219,6 +250,26 @@ def api_cases():
                            ("plant delta", (P, 3), dict(plant=ftsc.table2_plant(
                                ftsc.SinusoidalDisturbance([0, 0, 0], [5, 5, 5], [9, 9, 9], [0, 0, 0]))))):
         add(f"design_for_deadline {name}", lambda args=args, kw=kw: design_for_deadline(*args, **kw))
+    for name, kw in {"discretization exact": dict(discretization="exact"), "discretization None":
+                     dict(discretization=None), "substeps 0": dict(substeps=0), "substeps 2.5": dict(substeps=2.5),
+                     "substeps True": dict(substeps=True), "substeps huge": dict(substeps=10**9),
+                     "method rk45 implicit": dict(method="rk45", discretization="implicit")}.items():
+        add(f"simulate {name}", lambda kw=kw: ftsc.simulate(plant, sync, P.observer, x1, x2, **ok, **kw))
+        add(f"simulate_batch {name}", lambda kw=kw: simulate_batch(plant, sync, P.observer, X1, X2, **ok, **kw))
+        add(f"run_montecarlo {name}", lambda kw=kw: run_montecarlo(plant, "sync", P, 2, 1.0, **{**mc_ok, **kw}))
+    for name, kw in {"dt without radius": dict(dt=1e-4), "radius without dt": dict(radius=10.0),
+                     "dt 0": dict(dt=0.0, radius=1.0), "radius -1": dict(dt=1e-4, radius=-1.0),
+                     "x2_radius nan": dict(dt=1e-4, radius=1.0, x2_radius=np.nan)}.items():
+        add(f"design_for_deadline {name}", lambda kw=kw: design_for_deadline(P, 3.0, **kw))
+    from ftsc.sampling import sampling_study, write_sampling
+    for name, kw in {"periods empty": dict(periods=[]), "periods str": dict(periods="1e-3"),
+                     "periods 0": dict(periods=[0.0]), "periods > T/10": dict(periods=[5.0]),
+                     "substeps 0": dict(substeps=0), "method rk45": dict(method="rk45"),
+                     "x1_0 short": dict(x1_0=[1, 2]), "deadline_n 0": dict(deadline_n=0),
+                     "deadline nan": dict(deadline=np.nan)}.items():
+        add(f"sampling_study {name}", lambda kw=kw: sampling_study(**kw))
+    add("write_sampling formats gif", lambda: write_sampling(tempfile.gettempdir(), formats=("gif",)))
+    add("write_sampling out None", lambda: write_sampling(None))
     flat = P.to_flat()
     flat.pop("eps")
     for k, v in {"k1": 0, "k2": -1, "k3": 0.1, "lam": 1.0, "alpha1": 0, "p1": 0.5, "g1": 4.0, "p2": 1.0,

@@ -57,15 +57,25 @@ def test_bounds_json_stays_strict_when_a_bound_overflows(capsys):
 def test_every_option_of_every_command_has_help_and_says_its_default():
     from ftsc.cli import build_parser
 
-    parser = build_parser()
-    sub = next(a for a in parser._actions if a.dest == "command")
-    for name, p in sub.choices.items():
+    import argparse
+
+    def commands(parser, path=()):           # every command, subcommands (ftsc study sampling) included
+        for a in parser._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for name, p in a.choices.items():
+                    yield from commands(p, path + (name,))
+        yield path, parser
+
+    seen = []
+    for name, p in commands(build_parser()):
+        seen.append(name)
         for a in p._actions:
-            if a.dest == "help":
+            if a.dest in ("help", "version") or isinstance(a, argparse._SubParsersAction):
                 continue
             assert a.help, (name, a.option_strings)
             if not a.required and a.dest not in ("sweep", "radius"):
                 assert "default" in a.help, (name, a.option_strings, a.help)
+    assert ("study", "sampling") in seen and ("montecarlo",) in seen
 
 
 def test_human_output_rounds_numbers(capsys):

@@ -1,6 +1,8 @@
 """Implicit (backward-Euler) discretization of (28), (29), (44) and (13), against independent oracles."""
 
+import json
 import math
+import warnings
 
 import mpmath
 import numpy as np
@@ -225,3 +227,132 @@ def test_a_law_of_your_own_is_not_discretized_for_you():
     ctrl = ftsc.Controller(lambda x1, x2, zhat, f0v, cp, v: v.__setitem__(slice(None), 0.0), name="mine")
     with pytest.raises(InputValueError, match="the law of controller 'mine' is your own and runs as written"):
         ftsc.simulate(PLANT, ctrl, P.observer, [1, 2, 3], [0, 0, 0], T=0.01, dt=1e-3, discretization="implicit")
+
+
+# ------------------------------------------------------------ sample-rate-aware design (ftsc design --dt)
+
+
+def test_explicit_overshoot_radius_brackets_the_first_overshooting_step():
+    h, a, b, p, g = 1e-4, 172.7, 6.9, 0.5, 1.5
+    r_lo, r_hi = ftsc.implicit.explicit_overshoot_radius(h, a, b, p, g)
+    step = lambda r: r - h * (a * r ** p + b * r ** g)  # noqa: E731 - one explicit Euler step of the radius
+    for r, over in ((r_hi * (1 + 1e-9), True), (r_hi * (1 - 1e-9), False), (r_lo * (1 + 1e-9), False),
+                    (r_lo * (1 - 1e-9), True)):
+        assert (step(r) < 0) is over, r
+
+
+def test_design_at_a_control_period_names_the_overshooting_law_and_the_safe_period():
+    with pytest.warns(ftsc.FTSCWarning, match="reaching law \\(28\\) overshoots above"):
+        d = ftsc.design.design_for_deadline(P, 0.3, dt=1e-4, radius=1e3)
+    (o,) = d.overshoot
+    assert o.law == "reaching law (28)" and o.radius > o.r_hi
+    m, r = d.params.manifold, d.params.reaching
+    assert o.radius == pytest.approx(1e3 + m.alpha1 * 1e3 ** m.p1 + m.beta1 * 1e3 ** m.g1, rel=1e-12)
+    # dt_max is where one explicit step from the largest ||s(0)|| lands exactly on 0
+    assert 1 - o.dt_max * (r.alpha2 * o.radius ** (r.p2 - 1) + r.beta2 * o.radius ** (r.g2 - 1)) == pytest.approx(0, abs=1e-12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        safe = ftsc.design.design_for_deadline(P, 0.3, dt=0.9 * o.dt_max, radius=1e3)
+    assert safe.overshoot == () and safe.as_dict()["explicit_overshoot"] == []
+    assert d.as_dict()["explicit_overshoot"][0]["dt_max"] == o.dt_max
+
+
+def test_predicted_safe_period_is_safe_for_explicit_and_the_predicted_unsafe_one_diverges():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        d = ftsc.design.design_for_deadline(P, 0.3, dt=1e-4, radius=1e3)
+    dt_safe = 0.9 * d.overshoot[0].dt_max
+    n_T = math.ceil(0.42 / dt_safe)
+    safe = ftsc.run_montecarlo(PLANT, "sync", d.params, 16, 1e3, T=n_T * dt_safe, dt=dt_safe, bound=0.3,
+                               progress=None).summary()
+    assert safe["diverged"] == 0 and safe["violations"] == 0
+    unsafe = ftsc.run_montecarlo(PLANT, "sync", d.params, 16, 1e3, T=0.42, dt=1e-4, bound=0.3, progress=None).summary()
+    assert unsafe["diverged"] >= 12 and unsafe["failures"] >= 12
+    imp = ftsc.run_montecarlo(PLANT, "sync", d.params, 16, 1e3, T=0.42, dt=1e-4, bound=0.3, progress=None,
+                              discretization="implicit").summary()
+    assert imp["diverged"] == 0 and imp["violations"] == 0 and imp["max_settling_time"] <= 0.3
+
+
+def test_cli_design_refuses_a_predicted_overshoot_unless_the_discretization_is_given(capsys):
+    from ftsc.cli import main
+
+    assert main(["design", "--deadline", "0.3", "--dt", "1e-4", "--radius", "1e3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("ftsc: error: explicit Euler at --dt 0.0001 overshoots")
+    assert "--discretization implicit" in err and "--dt <= 1.85e-05" in err
+    assert main(["design", "--deadline", "0.3", "--dt", "1e-4", "--radius", "1e3", "--discretization", "explicit",
+                 "--json"]) == 0
+    cap = capsys.readouterr()
+    assert cap.err.startswith("ftsc: warning: explicit Euler") and json.loads(cap.out)["explicit_overshoot"]
+    assert main(["design", "--deadline", "0.3", "--dt", "1e-4", "--radius", "1e3", "--discretization",
+                 "implicit"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["design", "--deadline", "0.3", "--dt", "1e-6", "--radius", "1e3"]) == 0   # safe: no refusal
+    assert main(["design", "--deadline", "0.3", "--radius", "1e3"]) == 2
+    assert "give --dt" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------ the drivers and the study
+
+
+def test_montecarlo_cli_with_implicit_laws_and_substeps(tmp_path, capsys):
+    from ftsc.cli import main
+
+    argv = ["montecarlo", "--n", "6", "--radius", "10", "--T", "10", "--dt", "1e-3", "--discretization", "implicit",
+            "--substeps", "2", "--method", "rk4", "--json", "--out", str(tmp_path / "mc")]
+    assert main(argv) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["n"] == 6 and s["failures"] == 0
+    # the API gives the same run
+    r = ftsc.run_montecarlo(PLANT, "sync", P, 6, 10.0, T=10.0, dt=1e-3, discretization="implicit", substeps=2,
+                            method="rk4", progress=None).summary()
+    assert r["max_settling_time"] == s["max_settling_time"] and r["quantiles"] == s["quantiles"]
+    # ... and differs from the explicit one
+    e = ftsc.run_montecarlo(PLANT, "sync", P, 6, 10.0, T=10.0, dt=1e-3, progress=None).summary()
+    assert e["mean_settling_time"] != s["mean_settling_time"]
+    # the checkpoint is bound to the laws: resuming with other ones is refused, naming the values
+    assert main(argv[:9] + ["--json", "--out", str(tmp_path / "mc")]) == 2
+    err = capsys.readouterr().err
+    assert "discretization: folder has 'implicit', this run has 'explicit'" in err
+    assert "substeps: folder has 2, this run has 1" in err
+
+
+def test_study_sampling_cli_writes_table_figure_and_json(tmp_path, capsys):
+    from ftsc.cli import main
+    from ftsc.plots import legend_overlaps
+    from ftsc.sampling import plot_sampling, sampling_study
+
+    out = tmp_path / "st"
+    assert main(["study", "sampling", "--out", str(out), "--periods", "1e-2,1e-3", "--T", "6", "--n", "8",
+                 "--formats", "png"]) == 0
+    text = capsys.readouterr().out
+    assert text.count("holds: ") == 5 and "DOES NOT HOLD" not in text
+    data = json.loads((out / "sampling.json").read_text())
+    assert len(data["rows"]) == 2 * 2 * 3 and data["design"]["n"] == 8
+    assert all(v["holds"] for v in data["verdicts"])
+    assert (out / "fig_sampling.png").stat().st_size > 10_000 and "(fig_sampling.png)" in (out / "sampling.md").read_text()
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+    import matplotlib.pyplot as plt
+
+    fig = plot_sampling(sampling_study(periods=[1e-3], T=2.0, deadline_n=2))
+    assert legend_overlaps(fig) == []
+    plt.close(fig)
+
+
+def test_design_json_feeds_every_driver_through_params(tmp_path, capsys):
+    from ftsc.cli import main
+
+    assert main(["design", "--deadline", "0.3", "--dt", "1e-4", "--radius", "1e3", "--discretization", "implicit",
+                 "--json"]) == 0
+    f = tmp_path / "design.json"
+    f.write_text(capsys.readouterr().out)
+    assert main(["bounds", "--params", str(f), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["T_c"] == pytest.approx(0.3, abs=1e-12)     # full precision
+    argv = ["montecarlo", "--params", str(f), "--n", "8", "--radius", "1e3", "--T", "0.42", "--dt", "1e-4",
+            "--bound", "0.3", "--json"]
+    assert main(argv + ["--discretization", "implicit"]) == 0
+    assert json.loads(capsys.readouterr().out)["failures"] == 0
+    assert main(argv) == 3                                   # explicit at 1e-4 diverges: exit 3, counted
+    assert json.loads(capsys.readouterr().out)["diverged"] >= 6
+    assert main(["bounds", "--params", str(f), "--k1", "70", "--json"]) == 0     # a flag overrides the file
+    assert json.loads(capsys.readouterr().out)["params"]["k1"] == 70

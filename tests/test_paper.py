@@ -17,7 +17,7 @@ SUMMARY_KEYS = [
     "energy_elementwise", "energy_smaller", "observer_settling_time", "ratio_persistence_deviation_after_T_ob",
     "ratio_persistence_deviation_after_sliding", "path_ratio_sync", "path_ratio_elementwise", "T_c",
     "T_c_classical", "T_c_classical_printed_term", "T_c_at_sigma_run", "fig7_samples", "fig7_ratio", "verdicts",
-    "saturation", "B", "energy_table", "thresholds", "sigma_slope",
+    "saturation", "B", "energy_table", "thresholds", "sigma_slope", "sampling",
 ]
 
 
@@ -26,7 +26,7 @@ def reduced(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro") / "paper"
     lines = []
     summary = reproduce(out, dt=1e-3, T=8.0, formats=("png", "pdf"), progress=lines.append, fig7_points=41,
-                        energy_n=6)
+                        energy_n=6, sampling_n=20)
     return out, summary, lines
 
 
@@ -66,6 +66,19 @@ def test_report_has_both_readings_tables_and_figures(reduced):
     assert r.controller == "sync" and r.dt == 1e-3
 
 
+def test_report_has_the_sampled_data_study_with_its_figure_and_verdicts(reduced):
+    out, summary, _ = reduced
+    text = (out / "report.md").read_text()
+    assert "## Sampled-data study: explicit against implicit discretization" in text
+    assert "(fig8_sampling.png)" in text and (out / "fig8_sampling.pdf").stat().st_size > 1000
+    st = json.loads((out / "summary.json").read_text())["sampling"]
+    assert len(st["rows"]) == 3 * 2 * 3                 # 3 periods x 2 controllers x 3 loops
+    assert st["design"]["n"] == 20
+    assert len(st["verdicts"]) == 5 and all(v["holds"] for v in st["verdicts"]), st["verdicts"]
+    for v in st["verdicts"]:
+        assert v["claim"] in text
+
+
 def test_figures_legends_hide_no_bound_or_level_line(reduced):
     from ftsc import plots
     from ftsc.montecarlo import plot_sweep
@@ -92,7 +105,7 @@ def test_figures_legends_hide_no_bound_or_level_line(reduced):
 def test_second_run_replaces_in_place_with_identical_numbers(reduced, tmp_path):
     out, summary, _ = reduced
     again = reproduce(out, dt=1e-3, T=8.0, formats=("png",), progress=lambda *a: None, fig7_points=41,
-                      energy_table=False)
+                      energy_table=False, sampling=False)
     for k in ("sync_settling_instant", "energy_sync", "energy_elementwise", "T_c", "elementwise_settling_instants"):
         assert again[k] == summary[k]
     assert not (out / "fig1_states.pdf").exists()  # the old folder was replaced, not merged
@@ -207,7 +220,8 @@ def test_interrupted_run_leaves_no_report(tmp_path, monkeypatch):
         raise KeyboardInterrupt
     monkeypatch.setattr(paper, "verdicts", boom)
     with pytest.raises(KeyboardInterrupt):
-        reproduce(tmp_path / "out", dt=1e-3, T=8.0, progress=lambda *a: None, fig7_points=11, energy_table=False)
+        reproduce(tmp_path / "out", dt=1e-3, T=8.0, progress=lambda *a: None, fig7_points=11, energy_table=False,
+                  sampling=False)
     assert not (tmp_path / "out").exists()
     assert [p.name for p in tmp_path.iterdir()] == [".out.lock"]   # no temporary folder left
 

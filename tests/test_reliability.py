@@ -554,7 +554,7 @@ def test_reproduce_refusals(tmp_path, monkeypatch):
     (tmp_path / ".o.tmp-abc123").mkdir()
     (tmp_path / ".o.old-1-2").mkdir()
     reproduce(tmp_path / "o", dt=1e-3, T=8.0, formats=("png",), progress=lambda *a: None, fig7_points=11,
-              energy_table=False)
+              energy_table=False, sampling=False)
     assert sorted(p.name for p in tmp_path.iterdir()) == [".o.lock", "o"]
 
 
