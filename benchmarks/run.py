@@ -111,6 +111,14 @@ def compile_once() -> dict:
     with tempfile.TemporaryDirectory() as d:
         env = dict(os.environ, NUMBA_CACHE_DIR=d)
         out["cold_batch_first"] = _user(_USER_RUN.format(examples=ex, batch=True), env)
+    # a new plant when ftsc's own functions (laws, observer, solvers) are already cached, as after any
+    # earlier run: what each further plant of a user's costs
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=d)
+        subprocess.run([sys.executable, "-c", "import ftsc; p = ftsc.table2(); ftsc.simulate(ftsc.table2_plant(), "
+                        "ftsc.table2_controller('sync'), p.observer, [1, 2, 3], [0, 0, 0], T=1e-3, dt=1e-4)"],
+                       capture_output=True, env=env, check=True)
+        out["new_plant_ftsc_cached"] = _user(_USER_RUN.format(examples=ex, batch=False), env)
     # a plant typed at the prompt (no source file): Numba cannot cache it; the cost in every process
     times = []
     for _ in range(2):
@@ -302,7 +310,8 @@ def main():
     print("a user's njit plant (two-link arm), fresh processes -- first call / whole process:")
     for k, label, target in (("cold_simulate", "cold cache, simulate", 15.0), ("warm_simulate", "warm cache, simulate", 2.0),
                              ("warm_batch", "warm cache, simulate_batch", 3.0),
-                             ("cold_batch_first", "cold cache, simulate_batch first", 15.0)):
+                             ("cold_batch_first", "cold cache, simulate_batch first", 15.0),
+                             ("new_plant_ftsc_cached", "new plant, ftsc's own code cached", 15.0)):
         v = co[k]
         print(f"  {label:<34}{v['first_call_s']:6.2f} s / {v['total_s']:6.2f} s   target <= {target:g} s"
               f"   ({'met' if v['total_s'] <= target else 'NOT met'})")
