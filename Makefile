@@ -23,7 +23,7 @@ reproduce: $(STAMP)
 	$(VENV)/bin/ftsc reproduce --out results/paper
 
 test: $(TSTAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist loadfile   # one worker per core; a test file stays on one worker
 
 bench: $(TSTAMP)
 	$(PY) -m pip install -q -e '.[test,bench]'
