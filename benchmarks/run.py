@@ -221,6 +221,48 @@ def bench_numpy_loop(dt, steps):
     return {"wall_s": wall, "steps": steps, "x1": out["x1"][-1]}
 
 
+def bench_c_reference(X1, steps, dt, threads) -> dict:
+    """The batch loop in C with libmvec (benchmarks/c_reference/batch.c), built with gcc -O3 -march=native."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        return {"skipped": "no gcc on this machine: the C reference is not built"}
+    src = HERE / "c_reference" / "batch.c"
+    flags = ["-O3", "-march=native", "-ffast-math", "-fopenmp"]
+    with tempfile.TemporaryDirectory() as d:
+        exe = Path(d) / "batch"
+        r = subprocess.run([gcc, *flags, str(src), "-o", str(exe), "-lm", "-lmvec"], capture_output=True, text=True)
+        if r.returncode:
+            return {"skipped": f"gcc failed to build the C reference: {r.stderr.strip().splitlines()[-1:]}"}
+        syms = subprocess.run(["nm", "-D", str(exe)], capture_output=True, text=True).stdout
+        vec = sorted({w for w in syms.split() if w.startswith("_ZGV")})
+        B, n = X1.shape
+        d0 = PLANT.disturbance_params
+        lines = [f"{n} {B} {steps} {dt!r} 1e-4", " ".join(map(repr, CTRL.cp.tolist())),
+                 " ".join(map(repr, [P.observer.k1, P.observer.k2, P.observer.k3, P.observer.lam])),
+                 " ".join(map(repr, PLANT.f0_params.tolist())),
+                 " ".join(map(repr, np.diag(PLANT.eval_G0(np.zeros(n), np.zeros(n))).tolist())),
+                 " ".join(map(repr, np.asarray(d0, float).ravel().tolist()))]
+        Z = np.zeros_like(X1)
+        for A in (X1, Z, Z, Z):
+            lines.append(" ".join(map(repr, A.ravel().tolist())))
+        env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+        best_s, out = float("inf"), None
+        for _ in range(2):
+            r = subprocess.run([str(exe)], input="\n".join(lines) + "\n", capture_output=True, text=True, env=env,
+                               check=True)
+            head, *rows = r.stdout.strip().splitlines()
+            sec = float(head.split()[1])
+            if sec < best_s:
+                best_s, out = sec, rows
+    vals = np.array([[float(v) for v in row.split()] for row in out])
+    return {"wall_s": best_s, "traj_steps_per_s": B * steps / best_s, "flags": " ".join(flags + ["-lmvec"]),
+            "libmvec_symbols": vec, "energy": vals[:, 0], "last_above": vals[:, 2:]}
+
+
 def main():
     res = {}
     print("compile time (fresh cache) ...", flush=True)
@@ -258,6 +300,26 @@ def main():
     res["batch_traj_steps_per_s"] = B * steps / t_batch
     res["batch_wall_s"] = t_batch
     res["cores"] = os.cpu_count()
+    t_scalar, _ = best(lambda: simulate_batch(PLANT, CTRL, P.observer, BX1, np.zeros((B, 3)), T=10.0, dt=1e-4,
+                                              vectorized=False), repeat=1)
+    res["batch_scalar_traj_steps_per_s"] = B * steps / t_scalar
+
+    print("C reference of the batch loop (gcc, libmvec) ...", flush=True)
+    cref = bench_c_reference(BX1, steps, 1e-4, os.cpu_count())
+    if "skipped" in cref:
+        print(f"  {cref['skipped']}", flush=True)
+        res["c_reference"] = cref
+    else:
+        mine = simulate_batch(PLANT, CTRL, P.observer, BX1, np.zeros((B, 3)), T=10.0, dt=1e-4)
+        res["c_reference"] = {k: v for k, v in cref.items() if k not in ("energy", "last_above")}
+        res["c_reference"]["energy_max_rel_diff"] = float(np.max(np.abs(cref["energy"] / mine.energy - 1)))
+        res["ftsc_over_c_time"] = cref["traj_steps_per_s"] / res["batch_traj_steps_per_s"]
+
+    print("Monte Carlo 10,000 x 10 s at dt = 1e-4 ...", flush=True)
+    t0 = time.perf_counter()
+    mc = ftsc.run_montecarlo(PLANT, "sync", P, 10_000, 10.0, T=10.0, dt=1e-4, seed=0, progress=None)
+    res["montecarlo_10k_s"] = time.perf_counter() - t0
+    res["montecarlo_kernel"] = mc.settings["kernel"]
 
     print("reference (dt = 1e-6) ...", flush=True)
     ref = ftsc.simulate(PLANT, CTRL, P.observer, X1, X2, T=T_CMP, dt=1e-6)
@@ -284,7 +346,8 @@ def main():
     res["numpy_loop"] = {"wall_s": nl["wall_s"], "steps": steps_np, "ns_per_step": nl["wall_s"] / steps_np * 1e9,
                          "error_at_cmp": float(np.abs(nl["x1"] - x_ref).max())}
     res["speedup_vs_numpy_loop"] = (nl["wall_s"] / steps_np) / (t_single / N)
-    res["targets"] = {"single_ns_per_step": 150, "batch_traj_steps_per_s": 25e6, "speedup_vs_solve_ivp": 1000,
+    res["targets"] = {"single_ns_per_step": 150, "batch_traj_steps_per_s": 50e6, "ftsc_over_c_time": 1.5,
+                      "montecarlo_10k_s": 30.0, "speedup_vs_solve_ivp": 1000,
                       "user_first_call_warm_simulate_s": 2.0, "user_first_call_warm_batch_s": 3.0,
                       "user_cold_compile_s": 15.0, "implicit_over_explicit_step": 2.0}
     res["accuracy_note"] = (f"max |x1 - x1_ref| at t = {T_CMP} s against ftsc at dt = 1e-6; adaptive baselines "
@@ -295,7 +358,9 @@ def main():
         ("ftsc single trajectory", f"{res['single_ns_per_step']:.0f} ns/step", f"{t_single:.2f} s for 10 s @ 1e-5",
          f"{res['ftsc_error_at_cmp']:.1e}", "target <= 150 ns/step"),
         ("ftsc batch (1000 x 1e5)", f"{res['batch_traj_steps_per_s'] / 1e6:.1f} M traj-steps/s",
-         f"{t_batch:.1f} s on {res['cores']} cores", "-", "target >= 25 M/s"),
+         f"{t_batch:.1f} s on {res['cores']} cores", "-", "target >= 50 M/s"),
+        ("ftsc batch, scalar loop", f"{res['batch_scalar_traj_steps_per_s'] / 1e6:.1f} M traj-steps/s", "-", "-",
+         f"vector kernel {res['batch_traj_steps_per_s'] / res['batch_scalar_traj_steps_per_s']:.2f}x"),
         ("solve_ivp RK45 1e-6", f"{'capped, ' if si['capped'] else ''}reached {si['reached_s']:.3g} s",
          f"{si['extrapolated_s']:.0f} s for 10 s (extrapolated)" if si["capped"] else f"{si['wall_s']:.1f} s",
          f"{res['solve_ivp']['error_at_cmp']:.1e}", f"ftsc {res['speedup_vs_solve_ivp']:.0f}x faster"),
@@ -305,6 +370,13 @@ def main():
         ("NumPy step loop", f"{res['numpy_loop']['ns_per_step'] / 1e3:.1f} us/step", f"{steps_np} steps",
          f"{res['numpy_loop']['error_at_cmp']:.1e}", f"ftsc {res['speedup_vs_numpy_loop']:.0f}x faster"),
     ]
+    if "ftsc_over_c_time" in res:
+        c = res["c_reference"]
+        rows.append(("C reference (gcc, libmvec)", f"{c['traj_steps_per_s'] / 1e6:.1f} M traj-steps/s",
+                     f"{c['wall_s']:.1f} s (gcc {' '.join(c['flags'].split()[:3])})", f"E {c['energy_max_rel_diff']:.0e}",
+                     f"ftsc time / C time {res['ftsc_over_c_time']:.2f}  target <= 1.5"))
+    rows.append(("Monte Carlo 10k x 10 s @ 1e-4", f"{res['montecarlo_10k_s']:.1f} s", f"kernel {res['montecarlo_kernel']}",
+                 "-", "target <= 30 s"))
     co = res["compile_once"]
     print(f"\ncompile time (fresh cache): {res['compile_s']:.1f} s")
     print("a user's njit plant (two-link arm), fresh processes -- first call / whole process:")

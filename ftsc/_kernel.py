@@ -39,6 +39,7 @@ from numba.core import event as _event
 
 from ._jit import is_compiled, njit, njit_leaf
 from .observer import _observer_component, _observer_implicit_component
+from ._simd import LANES, simd_blocks
 
 __all__ = ["Kernel", "Status", "METHODS", "is_compiled"]
 
@@ -698,19 +699,42 @@ def _function_identity(fn) -> str | None:
     return h.hexdigest()
 
 
+def _canonical(fn):
+    """ftsc's own module-level dispatcher for ``fn`` when ``fn`` is an unpickled copy of it.
+
+    Numba pickles a dispatcher by value: on a Dask worker a built-in plant or law
+    arrives as a new dispatcher that is not the one in ftsc's tables, and would run
+    as a user function (another binding to compile, the scalar batch loop).  The
+    module attribute of the same name and code is the built-in itself.
+    """
+    py = getattr(fn, "py_func", None)
+    mod = getattr(py, "__module__", "") or ""
+    if py is None or not (mod == "ftsc" or mod.startswith("ftsc.")):
+        return fn
+    cand = getattr(sys.modules.get(mod), py.__name__, None)
+    cpy = getattr(cand, "py_func", None)
+    if cand is fn or cpy is None:
+        return fn
+    a, b = cpy.__code__, py.__code__
+    return cand if (a.co_code, a.co_consts, a.co_names) == (b.co_code, b.co_consts, b.co_names) else fn
+
+
 class _Variant:
     """One binding of the loop template: the dispatcher that advances a block of trajectories."""
 
-    def __init__(self, kind, many, label, cache_note=None):
-        self.kind = kind            # "builtin", "compiled" or "python"
+    def __init__(self, kind, many, label, cache_note=None, title=None):
+        self.kind = kind            # "builtin", "compiled", "python" or "vector"
         self.many = many
         self.label = label
         self.cache_note = cache_note  # why this binding is not cached, if it is not
+        self.title = title or f"the simulator loop for {label}"
         self.announced = set()
 
 
 _VARIANTS: dict = {}
 _BUILTIN = _Variant("builtin", many_builtin, "the built-in plants and laws")
+_VECTOR = _Variant("vector", simd_blocks, "the built-in plants and laws",
+                   title="the vectorized batch kernel for the built-in plants and laws")
 
 
 def _variant_for(fns, label) -> _Variant:
@@ -752,10 +776,11 @@ def _variant_for(fns, label) -> _Variant:
 
 def _label(plant, controller) -> str:
     """What a variant serves, for the compile notice (a built-in slot serves every built-in)."""
-    user_plant = any(f not in t for f, t in ((plant.f0, BUILTIN_F0), (plant.G0, BUILTIN_G0),
-                                               (plant.disturbance, BUILTIN_DIST)))
+    user_plant = any(_canonical(f) not in t for f, t in ((plant.f0, BUILTIN_F0), (plant.G0, BUILTIN_G0),
+                                                         (plant.disturbance, BUILTIN_DIST)))
     plant_txt = f"plant {plant.name!r}" if user_plant else "the built-in plants"
-    law_txt = f"controller {controller.name!r}" if controller.law not in BUILTIN_LAWS else "the built-in controllers"
+    user_law = _canonical(controller.law) not in BUILTIN_LAWS
+    law_txt = f"controller {controller.name!r}" if user_law else "the built-in controllers"
     return f"{plant_txt} with {law_txt}"
 
 
@@ -776,7 +801,7 @@ class _CompileNotice(_event.Listener):
             tail = f"-- in every process: {self.variant.cache_note}"
         else:
             tail = f"-- once; later runs load it from {numba.config.CACHE_DIR or 'the Numba cache'}"
-        self.stream.write(f"ftsc: compiling the simulator loop for {self.variant.label} (about 10-20 s) {tail}\n")
+        self.stream.write(f"ftsc: compiling {self.variant.title} (about 10-20 s) {tail}\n")
         self.stream.flush()
 
     def on_end(self, event):
@@ -813,7 +838,7 @@ class Kernel:
                  discretization="explicit", substeps=1):
         self.plant = plant
         self.controller = controller
-        fns = (plant.f0, plant.G0, plant.disturbance, controller.law)
+        fns = tuple(_canonical(f) for f in (plant.f0, plant.G0, plant.disturbance, controller.law))
         self.variant = _variant_for(fns, _label(plant, controller))
         self.codes = [int(table.get(fn, -1)) for fn, (_, table, _, _) in zip(fns, _SLOTS)]
         self.implicit = discretization == "implicit"
@@ -872,6 +897,59 @@ class Kernel:
             UP=np.zeros((B, n)), LW=np.full((B, LW_PER * n), np.nan))
 
     # ------------------------------------------------------------ running
+    def _segments(self, total, seg, nblocks, threads, block, set_k1, alive, notice, snapshot=None) -> bool:
+        """Run ``block(i)`` for i < nblocks, segment by segment up to step ``total``; True if Ctrl-C stopped it.
+
+        ``set_k1(k1)`` sets the step the next segment runs to; segments grow or
+        shrink to about :attr:`segment_seconds` of wall time, so Ctrl-C is answered
+        at the next boundary.  ``snapshot()`` (optional) returns a function that
+        undoes a segment interrupted midway.  Blocks run on ``threads`` threads.
+        """
+        pool = None
+        if threads > 1:
+            from concurrent.futures import ThreadPoolExecutor
+            pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="ftsc")
+        k_done = 0
+        try:
+            with _event.install_listener("numba:compile", notice):
+                if pool is not None:
+                    set_k1(0)
+                    block(0)  # compile (or load) in this thread, before the threads start: a no-op run
+                while k_done < total:
+                    k1 = min(total, k_done + seg)
+                    set_k1(k1)
+                    restore = snapshot() if snapshot is not None else None
+                    t0 = time.perf_counter()
+                    try:
+                        if pool is None:
+                            for i in range(nblocks):
+                                block(i)
+                        else:
+                            futs = [pool.submit(block, i) for i in range(nblocks)]
+                            try:
+                                for f in futs:
+                                    f.result()
+                            except KeyboardInterrupt:
+                                for f in futs:  # let the running blocks end their segment
+                                    _wait_ignoring_interrupts(f)
+                                raise
+                    except KeyboardInterrupt:
+                        if restore is not None:
+                            restore()
+                        raise
+                    el = time.perf_counter() - t0
+                    k_done = k1
+                    if not alive():
+                        break
+                    if el > 0:
+                        seg = int(min(max(seg * min(8.0, max(0.5, self.segment_seconds / el)), 4), total))
+        except KeyboardInterrupt:
+            return True
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True)
+        return False
+
     def _go(self, Y0, DP, CP, dt, nsteps, tol, obs_tol, slot, save_k, out, threads, online=False):
         """Run every trajectory of ``Y0`` to the end, segment by segment, on ``threads`` threads.
 
@@ -901,59 +979,110 @@ class Kernel:
             else:
                 many(*args, edges[i], edges[i + 1])
 
+        def set_k1(k1):
+            ip[IP_K1] = k1
+
+        def snapshot():   # an interpreted segment may stop mid-step: undo it on Ctrl-C
+            saved = (st.Y.copy(), st.IC.copy(), st.FC.copy(), st.LAST.copy(), st.UP.copy(), st.LW.copy())
+
+            def restore():
+                st.Y[...], st.IC[...], st.FC[...], st.LAST[...], st.UP[...], st.LW[...] = saved
+            return restore
+
         total = nsteps + 1
-        seg = 16 if python else min(total, 4096 // B + 64)
-        k_done = 0
-        pool = None
-        if threads > 1:
-            from concurrent.futures import ThreadPoolExecutor
-            pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="ftsc")
-        notice = _CompileNotice(self.variant, self.notify)
-        interrupted = False
-        try:
-            with _event.install_listener("numba:compile", notice):
-                if pool is not None:
-                    ip[IP_K1] = 0
-                    block(0)  # compile (or load) in this thread, before the threads start: a no-op run
-                while k_done < total:
-                    k1 = min(total, k_done + seg)
-                    ip[IP_K1] = k1
-                    snapshot = ((st.Y.copy(), st.IC.copy(), st.FC.copy(), st.LAST.copy(), st.UP.copy(), st.LW.copy())
-                                if python else None)
-                    t0 = time.perf_counter()
-                    try:
-                        if pool is None:
-                            for i in range(nblocks):
-                                block(i)
-                        else:
-                            futs = [pool.submit(block, i) for i in range(nblocks)]
-                            try:
-                                for f in futs:
-                                    f.result()
-                            except KeyboardInterrupt:
-                                for f in futs:  # let the running blocks end their segment
-                                    _wait_ignoring_interrupts(f)
-                                raise
-                    except KeyboardInterrupt:
-                        if snapshot is not None:  # an interpreted segment may stop mid-step: undo it
-                            st.Y[...], st.IC[...], st.FC[...], st.LAST[...], st.UP[...], st.LW[...] = snapshot
-                        raise
-                    el = time.perf_counter() - t0
-                    k_done = k1
-                    if not np.any(st.IC[:, IC_STATUS] == ST_SUCCESS):
-                        break
-                    if el > 0:
-                        seg = int(min(max(seg * min(8.0, max(0.5, self.segment_seconds / el)), 4), total))
-        except KeyboardInterrupt:
-            interrupted = True
+        interrupted = self._segments(total, 16 if python else min(total, 4096 // B + 64), nblocks, threads, block,
+                                     set_k1, lambda: np.any(st.IC[:, IC_STATUS] == ST_SUCCESS),
+                                     _CompileNotice(self.variant, self.notify), snapshot if python else None)
+        if interrupted:
             live = st.IC[:, IC_STATUS] == ST_SUCCESS
             unfinished = live & (st.IC[:, IC_K] < total)
             st.IC[unfinished, IC_STATUS] = ST_INTERRUPTED
             st.IC[unfinished, IC_KFAIL] = st.IC[unfinished, IC_K]
-        finally:
-            if pool is not None:
-                pool.shutdown(wait=True)
         return self._finish(st, out, interrupted)
+
+    def vector_reason(self):
+        """Why the vectorized batch kernel (ftsc._simd) cannot run this loop, or None when it can."""
+        f0c, g0c, dc, lawc = self.codes
+        p = self.plant
+        if min(self.codes) < 0:
+            return "the plant or the law is your own (the vectorized kernel has the built-in ones)"
+        if lawc not in (0, 1):
+            return "the law is not one of the paper's explicit laws (28), (44)"
+        if self.implicit or self.method != METHOD_EULER or self.substeps != 1:
+            return "it runs explicit Euler, one step per control period, with the explicit laws"
+        if not p.G0_constant:
+            return "G0 is not declared constant"
+        G = p.eval_G0(np.zeros(p.n), np.zeros(p.n))
+        d = np.diag(G)
+        if (np.count_nonzero(G - np.diag(d)) or not np.all(np.isfinite(G))
+                or not np.all(np.abs(d) > _SINGULAR_RTOL * np.max(np.abs(d)))):
+            return "G0 is not a finite, invertible diagonal matrix"
+        return None
+
+    def _go_vector(self, Y0, DP, CP, dt, nsteps, tol, obs_tol, threads, online=False):
+        """:meth:`_go` on the vectorized kernel: blocks of LANES trajectories, lane-innermost (ftsc._simd)."""
+        B, _, n = Y0.shape
+        nb = -(-B // LANES)
+        pad = nb * LANES - B
+
+        def lanes(a):      # (B, ...) -> (nb, ..., LANES), the padding lanes copies of trajectory 0
+            a = np.concatenate([a, np.repeat(a[:1], pad, axis=0)]) if pad else a
+            a = a.reshape((nb, LANES) + a.shape[1:])
+            return np.ascontiguousarray(np.moveaxis(a, 1, -1))
+
+        S = lanes(np.ascontiguousarray(Y0, float))
+        CPs = lanes(np.broadcast_to(CP, (B, CP.shape[1])) if CP.shape[0] == 1 else CP)
+        dshared = DP.shape[0] == 1
+        DPs = np.zeros((nb, 1, LANES)) if dshared else lanes(DP)
+        ST = np.zeros((nb, LANES), np.int64)
+        KF = np.full((nb, LANES), -1, np.int64)
+        LAST = np.full((nb, n + 1, LANES), -1, np.int64)
+        ACC = np.zeros((nb, 5, LANES))
+        UP = np.zeros((nb, n, LANES))
+        KB = np.zeros(nb, np.int64)
+        gdiag = np.ascontiguousarray(np.diag(self.plant.eval_G0(np.zeros(n), np.zeros(n))), float)
+        ginv = 1.0 / gdiag
+        ip = np.array([self.use_obs, nsteps, bool(online), nsteps // 2, int(math.ceil(0.9 * nsteps))], np.int64)
+        fp = np.array([dt, obs_tol], float)
+        threads = max(1, min(threads, nb))
+        nblocks = 1 if threads == 1 else min(nb, 4 * threads)
+        edges = np.linspace(0, nb, nblocks + 1).astype(int)
+        goal = [0]
+        args = (ip, fp, self.plant.f0_params, self.codes[0], self.codes[3], dshared, DP[0], DPs, CPs, self.og,
+                gdiag, ginv, np.ascontiguousarray(tol, float), S, ST, KF, LAST, ACC, UP, KB)
+
+        def block(i):
+            simd_blocks(*args, goal[0], edges[i], edges[i + 1])
+
+        def set_k1(k1):
+            goal[0] = k1
+
+        total = nsteps + 1
+        interrupted = self._segments(total, min(total, 4096 // B + 64), nblocks, threads, block, set_k1,
+                                     lambda: np.any(ST == ST_SUCCESS), _CompileNotice(_VECTOR, self.notify))
+
+        def back(a):       # (nb, ..., LANES) -> (B, ...)
+            a = np.moveaxis(a, -1, 1)
+            return np.ascontiguousarray(a.reshape((nb * LANES,) + a.shape[2:])[:B])
+
+        st = self._state(Y0)
+        st.Y[...] = back(S)
+        kb = np.repeat(KB, LANES)[:B]
+        status, kfail = back(ST), back(KF)
+        if interrupted:
+            unfinished = (status == ST_SUCCESS) & (kb < total)
+            status[unfinished] = ST_INTERRUPTED
+            kfail[unfinished] = kb[unfinished]
+        st.IC[:, IC_K] = np.where(status == ST_SUCCESS, kb, kfail)
+        st.IC[:, IC_STATUS] = status
+        st.IC[:, IC_KFAIL] = np.where(status == ST_SUCCESS, -1, kfail)
+        st.IC[:, IC_WHERE] = W_NONE
+        acc = back(ACC)
+        st.FC[:, FC_ENERGY], st.FC[:, FC_LENGTH], st.FC[:, FC_TV], st.FC[:, FC_TV2], st.FC[:, FC_XMAX] = acc.T
+        st.LAST[...] = back(LAST)
+        empty = types.SimpleNamespace(T=np.empty((0, 1)), Y=np.empty((0, 1, 4, n)), U=np.empty((0, 1, n)),
+                                      D=np.empty((0, 1, n)), E=np.empty((0, 1)), L=np.empty((0, 1)))
+        return self._finish(st, empty, interrupted)
 
     def run(self, y0, *, dt, nsteps, save_k, tol, obs_tol, dp=None, cp=None, online=False):
         """Simulate one trajectory from ``y0`` (4, n); returns a namespace of raw outputs (batch of one)."""
@@ -969,22 +1098,62 @@ class Kernel:
         return raw
 
     def run_batch(self, Y0, *, dt, nsteps, tol, obs_tol, DP=None, CP=None, keep=(), save_k=None, threads=None,
-                  online=False):
-        """Simulate B trajectories from ``Y0`` (B, 4, n) on ``threads`` threads; returns raw outputs."""
+                  online=False, vectorized=None):
+        """Simulate B trajectories from ``Y0`` (B, 4, n) on ``threads`` threads; returns raw outputs.
+
+        ``vectorized``: None runs the vectorized kernel (ftsc._simd) whenever it can
+        (:meth:`vector_reason`), True requires it, False runs the scalar loop.  Kept
+        trajectories always run on the scalar loop (bit for bit :func:`ftsc.simulate`).
+        ``raw.kernel`` says which ran: "vector", "scalar" or "vector+scalar".
+        """
         B, _, n = Y0.shape
         DP = np.atleast_2d(self.plant.disturbance_params) if DP is None else DP
         CP = np.atleast_2d(self.controller.cp) if CP is None else CP
         DP, CP = np.ascontiguousarray(DP, float), np.ascontiguousarray(CP, float)
+        threads = default_threads() if threads is None else threads
+        reason = self.vector_reason()
+        if vectorized and reason:
+            from ._checks import InputValueError
+            raise InputValueError(f"vectorized=True, but the vectorized batch kernel cannot run this loop: {reason}")
+        save_k = np.empty(0, np.int64) if save_k is None else save_k
+        keep = [int(k) for k in keep]
+        if reason is not None or vectorized is False:
+            raw = self._scalar_batch(Y0, DP, CP, dt, nsteps, tol, obs_tol, keep, save_k, threads, online)
+            raw.kernel = "scalar"
+            return raw
+        if not keep:
+            raw = self._go_vector(Y0, DP, CP, dt, nsteps, tol, obs_tol, threads, online)
+            raw.kernel = "vector"
+            return raw
+        rest = np.setdiff1d(np.arange(B), keep)
+        rows = lambda A, idx: A if A.shape[0] == 1 else np.ascontiguousarray(A[idx])  # noqa: E731
+        sc = self._scalar_batch(Y0[keep], rows(DP, keep), rows(CP, keep), dt, nsteps, tol, obs_tol,
+                                list(range(len(keep))), save_k, threads, online)
+        if rest.size == 0:
+            sc.kernel = "scalar"
+            return sc
+        ve = self._go_vector(np.ascontiguousarray(Y0[rest]), rows(DP, rest), rows(CP, rest), dt, nsteps, tol,
+                             obs_tol, threads, online)
+        merged = types.SimpleNamespace(out=sc.out, interrupted=sc.interrupted or ve.interrupted,
+                                       kernel="vector+scalar")
+        for name in ("status", "kfail", "where", "saved", "energy", "length", "tv", "tv2", "xmax", "last_above", "Y"):
+            a, b = getattr(sc, name), getattr(ve, name)
+            m = np.empty((B,) + a.shape[1:], a.dtype)
+            m[keep] = a
+            m[rest] = b
+            setattr(merged, name, m)
+        return merged
+
+    def _scalar_batch(self, Y0, DP, CP, dt, nsteps, tol, obs_tol, keep, save_k, threads, online):
+        B, _, n = Y0.shape
         slot = np.full(B, -1, np.int64)
         for m, k in enumerate(keep):
             slot[k] = m
-        save_k = np.empty(0, np.int64) if save_k is None else save_k
         nk, cap = len(keep), save_k.shape[0] + 1
         out = types.SimpleNamespace(T=np.full((nk, cap), np.nan), Y=np.full((nk, cap, 4, n), np.nan),
                                     U=np.full((nk, cap, n), np.nan), D=np.full((nk, cap, n), np.nan),
                                     E=np.full((nk, cap), np.nan), L=np.full((nk, cap), np.nan))
-        return self._go(Y0, DP, CP, dt, nsteps, tol, obs_tol, slot, save_k, out,
-                        default_threads() if threads is None else threads, online)
+        return self._go(Y0, DP, CP, dt, nsteps, tol, obs_tol, slot, save_k, out, threads, online)
 
     @staticmethod
     def _finish(st, out, interrupted):

@@ -44,6 +44,8 @@ class BatchResult:
     kept : dict index -> SimulationResult for the trajectories asked for with ``keep``
     chattering_index, chattering_index_second_half : (B,) TV(u)/T over the run and over its second half
     steady_state_max_x1 : (B,) max ||x1|| over the last 10 % of the run
+    kernel : which loop ran: "vector" (the vectorized batch kernel), "scalar" (the loop of
+        :func:`ftsc.simulate`), or "vector+scalar" (the kept trajectories on the scalar loop)
     """
 
     settling_times: np.ndarray
@@ -61,6 +63,7 @@ class BatchResult:
     chattering_index: np.ndarray = None
     chattering_index_second_half: np.ndarray = None
     steady_state_max_x1: np.ndarray = None
+    kernel: str = "scalar"
 
     @property
     def settling_time(self) -> np.ndarray:
@@ -80,7 +83,7 @@ class BatchResult:
     def __repr__(self) -> str:
         ok = int(np.sum(~self.diverged))
         return (f"BatchResult({len(self.status)} trajectories, {ok} succeeded, T={self.T:g}, dt={self.dt:g}, "
-                f"tol={self.tol:g}, kept={sorted(self.kept)})")
+                f"tol={self.tol:g}, kept={sorted(self.kept)}, kernel={self.kernel!r})")
 
 
 def _times(last, nsteps, dt):
@@ -94,7 +97,7 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
                    T: float, dt: float, z0_0=None, z1_0=None, method: str = "euler", tol: float = 1e-4,
                    observer_tol: float = 1e-2, disturbance_params=None, controller_params=None,
                    keep=(), save_every: int = 100, threads: int | None = None, discretization: str = "explicit",
-                   substeps: int = 1, chattering: bool = False) -> BatchResult:
+                   substeps: int = 1, chattering: bool = False, vectorized: bool | None = None) -> BatchResult:
     """Simulate B trajectories of one closed loop in parallel.
 
     Parameters
@@ -123,6 +126,16 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
         Also compute, online, each trajectory's chattering index TV(u)/T (over the
         run and over its second half) and max ||x1|| over the last 10 % (a little
         slower; NaN when off).
+    vectorized : bool or None
+        None (default): the vectorized batch kernel whenever it can run the loop
+        (built-in plant with a constant diagonal G0, the explicit laws (28)/(44),
+        explicit Euler with one step per period), else the scalar loop of
+        :func:`ftsc.simulate`; True: require the vectorized kernel (an error says
+        why it cannot); False: the scalar loop.  The vectorized kernel does the
+        scalar loop's arithmetic with its own exp and log (ftsc._vmath, < 1 ulp
+        instead of libm's), so its numbers agree with the scalar loop's to rounding
+        (settling times exactly in the tests, energies to 1e-12 relative), not bit
+        for bit; kept trajectories always run on the scalar loop.
 
     Returns
     -------
@@ -178,7 +191,8 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     kernel = Kernel(plant, controller, gains, method, discretization=discretization, substeps=substeps)
     Y0 = np.ascontiguousarray(np.stack([X1, X2, Z0, Z1], axis=1))
     raw = kernel.run_batch(Y0, dt=dt, nsteps=N, tol=np.full(n, tol), obs_tol=observer_tol, DP=DP, CP=CP,
-                           keep=keep, save_k=save_k, threads=threads, online=C.boolean("chattering", chattering))
+                           keep=keep, save_k=save_k, threads=threads, online=C.boolean("chattering", chattering),
+                           vectorized=None if vectorized is None else C.boolean("vectorized", vectorized))
     st = _times(raw.last_above[:, :n], N, dt)
     ot = _times(raw.last_above[:, n], N, dt)
     ok = raw.status == 0
@@ -209,4 +223,4 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
                        status=statuses, t_fail=np.where(ok, np.nan, raw.kfail * dt), tol=tol,
                        observer_tol=observer_tol, dt=dt, T=T, kept=kept, messages=messages,
                        chattering_index=raw.tv / T * nan, chattering_index_second_half=raw.tv2 / (0.5 * T) * nan,
-                       steady_state_max_x1=raw.xmax * nan)
+                       steady_state_max_x1=raw.xmax * nan, kernel=raw.kernel)

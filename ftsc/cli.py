@@ -485,7 +485,7 @@ def _cmd_montecarlo(args) -> int:
     kw = dict(T=args.T, dt=args.dt, seed=args.seed, sphere=args.sphere, x2_radius=args.x2_radius,
               z0_radius=args.z0_radius, tol=args.tol, bound=args.bound, chunk=args.chunk, progress=progress,
               scheduler=args.scheduler, wait=args.wait, method=args.method, discretization=args.discretization,
-              substeps=args.substeps)
+              substeps=args.substeps, kernel=args.kernel)
     if args.sweep:
         rows = mc.radius_sweep(plant, controller, params, args.sweep, args.n, out=args.out, **kw)
         out = {"sweep": rows}
@@ -649,6 +649,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "ftsc[distributed] (default: run here)")
     pm.add_argument("--wait", action="store_true",
                     help="if another run holds --out, wait for it (default: refuse, naming its PID)")
+    pm.add_argument("--kernel", choices=["auto", "vector", "scalar"], default="auto",
+                    help="batch loop: the vectorized kernel whenever it can run the loop (auto), always (vector, "
+                         "else an error says why), or the scalar loop of simulate (default: auto)")
     pm.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     pm.add_argument("--progress", action="store_true", help="show progress even with --json (default: off)")
     _add_param_flags(pm)

@@ -227,6 +227,10 @@ def _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radi
 #: the sampled-data options a run's manifest leaves out when they have these values
 SAMPLING_DEFAULTS = {"method": "euler", "discretization": "explicit", "substeps": 1}
 
+#: run_montecarlo(kernel=...) -> simulate_batch(vectorized=...): "auto" is the vectorized batch kernel
+#: whenever it can run the loop (not recorded in the manifest: it agrees with the scalar loop to rounding)
+KERNELS = {"auto": None, "vector": True, "scalar": False}
+
 
 def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Controller, threads=None) -> dict:
     """Simulate trajectories ``start .. start + m - 1`` of a run (top-level: runs on Dask workers too).
@@ -242,6 +246,7 @@ def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Co
     obs_tol = observer_tolerance(params.observer.k3, spec["dt"], n=plant.n)
     br = simulate_batch(plant, controller, params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
                         T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol, threads=threads,
+                        vectorized=KERNELS[spec.get("kernel", "auto")],
                         **{k: spec.get(k, v) for k, v in SAMPLING_DEFAULTS.items()})
     if np.any(br.status == Status.INTERRUPTED):
         raise KeyboardInterrupt
@@ -271,7 +276,7 @@ def _resolve_controller(controller, params: FTSCParams):
 def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, radius: float, *, T=10.0, dt=1e-4,
                    seed=0, sphere=False, x2_radius=None, z0_radius=None, tol=1e-4, bound=None, chunk=1000,
                    progress=sys.stderr, out=None, scheduler=None, wait=False, method="euler",
-                   discretization="explicit", substeps=1) -> MonteCarloResult:
+                   discretization="explicit", substeps=1, kernel="auto") -> MonteCarloResult:
     """Certify a settling-time bound for ``plant`` and ``controller`` over ``n`` random initial states.
 
     Parameters
@@ -303,6 +308,11 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
     method, discretization, substeps
         As for :func:`ftsc.simulate`: the integrator, the explicit or implicit
         sampled-data laws, the integration substeps per control period ``dt``.
+    kernel : {'auto', 'vector', 'scalar'}
+        The batch loop: 'auto' runs the vectorized kernel (``simulate_batch(...,
+        vectorized=None)``) whenever it can and the scalar loop otherwise;
+        'vector' requires it; 'scalar' is the loop of :func:`ftsc.simulate`.
+        ``settings["kernel"]`` says which ran (and why not the vector kernel).
 
     Returns
     -------
@@ -340,6 +350,7 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
     C.choice("method", method, tuple(METHODS))
     C.choice("discretization", discretization, DISCRETIZATIONS)
     substeps = C.integer("substeps", substeps, lo=1, hi=10**6)
+    C.choice("kernel", kernel, tuple(KERNELS))
     n_dim = plant.n
     C.check_memory(n * (8.0 * (5 * n_dim + 2) + 64), f"the results of n = {n:,} trajectories",
                    "split the run into several smaller ones (e.g. with other seeds)")
@@ -352,6 +363,15 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
     spec = _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radius, z0_radius, tol, chunk)
     if (method, discretization, substeps) != tuple(SAMPLING_DEFAULTS.values()):   # older manifests stay valid
         spec.update(method=method, discretization=discretization, substeps=substeps)
+    if kernel != "auto":
+        spec["kernel"] = kernel
+    from ._kernel import Kernel
+    from .observer import estimator_gains
+    why_not = Kernel(plant, controller, estimator_gains(params.observer), method, discretization=discretization,
+                     substeps=substeps).vector_reason()
+    if kernel == "vector" and why_not:
+        raise InputValueError(f"kernel='vector', but the vectorized batch kernel cannot run this loop: {why_not}")
+    ran = "scalar" if kernel == "scalar" else ("vector" if why_not is None else f"scalar ({why_not})")
     starts = list(range(0, n, chunk))
     sizes = [min(chunk, n - s) for s in starts]
     label = f"monte carlo ({controller.name}, R = {radius:g})"
@@ -396,7 +416,8 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
 
     settings = dict(spec, controller=controller.name, plant=plant.name,
                     observer_tol=observer_tolerance(params.observer.k3, dt, n=plant.n),
-                    sigma=params.disturbance.sigma, chunks=len(starts), chunks_reused=len(starts) - len(pending))
+                    sigma=params.disturbance.sigma, chunks=len(starts), chunks_reused=len(starts) - len(pending),
+                    kernel=ran)
     return MonteCarloResult(x1_0=cat("x1_0"), x2_0=cat("x2_0"), z0_0=cat("z0_0"), z1_0=cat("z1_0"),
                             settling_times=cat("settling_times"),
                             observer_settling_time=cat("observer_settling_time"),

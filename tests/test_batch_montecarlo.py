@@ -28,7 +28,9 @@ def test_batch_equals_single_trajectory_simulator(ctrl):
     X1 = rng.uniform(-20, 20, (6, 3))
     X2 = rng.uniform(-2, 2, (6, 3))
     Z1 = rng.normal(size=(6, 3))
-    br = simulate_batch(PLANT, ctrl, OBS, X1, X2, z1_0=Z1, T=6.0, dt=1e-4, keep=[0, 4], save_every=50)
+    br = simulate_batch(PLANT, ctrl, OBS, X1, X2, z1_0=Z1, T=6.0, dt=1e-4, keep=[0, 4], save_every=50,
+                        vectorized=False)
+    assert br.kernel == "scalar"
     for k in (0, 4):
         s = simulate(PLANT, ctrl, OBS, X1[k], X2[k], z1_0=Z1[k], T=6.0, dt=1e-4, save_every=50)
         for f in ("t", "x1", "x2", "z0", "z1", "u", "energy", "path_length"):

@@ -175,3 +175,19 @@ def test_scheduler_flag_without_dask_says_how_to_install(tmp_path):
             "sys.exit(main(['montecarlo','--n','2','--radius','1','--scheduler','local']))\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 2 and "pip install 'ftsc[distributed]'" in r.stderr
+
+
+def test_unpickled_builtin_plant_and_law_stay_built_in(tmp_path):
+    """Numba pickles dispatchers by value: on a worker the built-ins must still be recognized (vector kernel)."""
+    import pickle
+    P = table2()
+    from ftsc import table2_controller
+    blob = tmp_path / "loop.pkl"
+    blob.write_bytes(pickle.dumps((table2_plant(), table2_controller("sync", P), table2_controller("elementwise", P))))
+    code = ("import pickle, sys\nfrom ftsc._kernel import Kernel\n"
+            f"plant, *ctrls = pickle.loads(open({str(blob)!r}, 'rb').read())\n"
+            "for c in ctrls:\n"
+            "    k = Kernel(plant, c, None)\n"
+            "    print(k.codes, k.variant.kind, k.vector_reason())\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.split("\n")[:2] == ["[0, 0, 0, 0] builtin None", "[0, 0, 0, 1] builtin None"]

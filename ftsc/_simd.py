@@ -1,0 +1,392 @@
+"""The batch kernel across trajectories: blocks of LANES trajectories in structure-of-arrays layout.
+
+The scalar loop (ftsc._kernel) advances one trajectory at a time and spends most
+of a step in libm's exp and log, which are opaque calls: a loop over
+trajectories that calls them cannot be vectorized.  Here a block of
+:data:`LANES` trajectories is stored lane-innermost (``x[i, j]``: component i of
+trajectory j, contiguous in j), every step is a sequence of loops over the lanes,
+and the powers |x|^a = exp(a log|x|) go through :mod:`ftsc._vmath` (fdlibm's
+algorithms in plain arithmetic, < 1 ulp), so LLVM vectorizes the loops
+(AVX2 or AVX-512, whatever the machine has).
+
+It serves the case Monte Carlo runs: built-in plants (diagonal or linear f0, a
+constant diagonal G0, sinusoidal disturbances, shared or per trajectory), the
+built-in explicit laws (28) and (44), observer (13) or the ideal estimate,
+explicit Euler with one step per control period.  Everything else (a plant or
+law of your own, RK4, substeps, the implicit laws, kept trajectories) runs on
+the scalar loop.  The step is the scalar loop's, operation for operation, except
+that exp and log are ftsc._vmath's instead of libm's; the branches of the laws
+(the epsilon-branches, the on-manifold trigger s* = 0, the safe norms for huge
+and tiny states) are taken per lane by selects, and a lane that stops (a
+non-finite input or state) is frozen with its status and step.  A lane's result
+does not depend on the other lanes of its block, nor on the block size, so a
+run gives the same numbers however it is split (threads, Dask chunks).
+
+Compiled with floating-point contraction (a*b + c as one FMA; no reassociation):
+36 instead of 31 M traj-steps/s on the 2-core benchmark machine, and the results
+stay within the bounds of tests/test_simd.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit, njit_leaf
+from ._vmath import vexp, vlog
+
+__all__ = ["LANES", "simd_blocks"]
+
+#: floating-point contraction only (FMA); no reassociation, no finite-math assumptions
+_FM = {"contract"}
+#: trajectories per block: a compile-time trip count, a multiple of every vector width
+LANES = 32
+_TINY = 1e-150
+_HUGE = 1e150
+_ST_SUCCESS = 0
+_ST_DIVERGED = 1
+
+
+@njit_leaf(inline="always", fastmath=_FM)
+def _lane_norm(X, n, out, tmp, amax):
+    """out[j] = ||X[:, j]|| exactly as ftsc.signs._norm (sum of squares in component order, scaled when needed)."""
+    for j in range(LANES):
+        out[j] = 0.0
+        amax[j] = 0.0
+    for i in range(n):
+        for j in range(LANES):
+            a = abs(X[i, j])
+            out[j] += a * a
+            amax[j] = a if a > amax[j] else amax[j]
+    scaled = False
+    for j in range(LANES):
+        scaled |= not (amax[j] > _TINY and amax[j] < _HUGE) and amax[j] != 0.0
+    if scaled:   # rare (a state beyond 1e150 or below 1e-150): the scaled sum for every lane, kept where needed
+        for j in range(LANES):
+            tmp[j] = 0.0
+        for i in range(n):
+            for j in range(LANES):
+                q = X[i, j] / (amax[j] if amax[j] != 0.0 else 1.0)
+                tmp[j] += q * q
+        for j in range(LANES):
+            plain = amax[j] > _TINY and amax[j] < _HUGE
+            out[j] = math.sqrt(out[j]) if plain else amax[j] * math.sqrt(tmp[j])
+    else:
+        for j in range(LANES):
+            out[j] = math.sqrt(out[j])
+    for j in range(LANES):
+        out[j] = 0.0 if amax[j] == 0.0 else out[j]
+
+
+@njit_leaf(inline="always", fastmath=_FM)
+def _pow2_lanes(r, a, b, A, Bo):
+    """(r^(a-1), r^(b-1)) per lane, (0, 0) where r = 0: ftsc.signs._pow_norm2 with ftsc._vmath's exp and log."""
+    for j in range(LANES):
+        rj = r[j]
+        lr = vlog(rj if rj > 0.0 else 1.0)
+        ea = vexp((a[j] - 1.0) * lr)          # computed for every lane, then selected: no branch around a call
+        eb = vexp((b[j] - 1.0) * lr)
+        A[j] = 0.0 if rj == 0.0 else ea
+        Bo[j] = 0.0 if rj == 0.0 else eb
+
+
+@njit_leaf(fastmath=_FM)
+def _sync_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
+    """(28) for a block: v = a2 sig_n^p2(s) + b2 sig_n^g2(s) + ds_s/dt + f0 + zhat, per lane (ftsc.controllers)."""
+    a1, b1, p1, g1, eps, l1, l2, a2, b2, p2, g2 = (CPs[0], CPs[1], CPs[2], CPs[3], CPs[4], CPs[5], CPs[6], CPs[7],
+                                                   CPs[8], CPs[9], CPs[10])
+    r, ra, rb, rho2, xx, cs, ca, cb, tmp, amax, rs, pa, pb = (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8],
+                                                              w[9], w[10], w[11], w[12])
+    on = w[13]
+    _lane_norm(X1, n, r, tmp, amax)
+    _pow2_lanes(r, p1, g1, ra, rb)
+    for j in range(LANES):
+        rho2[j] = a1[j] * ra[j] + b1[j] * rb[j]                                       # (34)
+        on[j] = 1.0
+        xx[j] = 0.0
+    for i in range(n):
+        for j in range(LANES):
+            on[j] = on[j] if X2[i, j] + rho2[j] * X1[i, j] == 0.0 else 0.0            # trigger s* of (32)
+            xx[j] += X1[i, j] * X2[i, j]
+    huge = False
+    any_on = False
+    for j in range(LANES):
+        huge |= r[j] > eps[j] and not (r[j] < 1e150)
+        any_on |= on[j] != 0.0
+    for j in range(LANES):
+        rj = r[j]
+        rho1 = (a1[j] * (p1[j] - 1) * ra[j] + b1[j] * (g1[j] - 1) * rb[j]) / (rj * rj)   # (33)
+        r3 = rj * rj * rj
+        inner = l1[j] + l2[j] * r3
+        outer = rj > eps[j]
+        cs[j] = rho2[j] if outer else inner
+        ca[j] = rho1 * xx[j] if outer else 3.0 * l2[j] * rj * xx[j]
+        cb[j] = rho2[j] if outer else inner
+    if huge:     # ||x1|| >= 1e150: r*r overflows; (x1/r)^T x2 / r instead, as the scalar law
+        for j in range(LANES):
+            tmp[j] = 0.0
+        for i in range(n):
+            for j in range(LANES):
+                tmp[j] += (X1[i, j] / r[j]) * X2[i, j]
+        for j in range(LANES):
+            if r[j] > eps[j] and not (r[j] < 1e150):
+                ca[j] = (a1[j] * (p1[j] - 1) * ra[j] + b1[j] * (g1[j] - 1) * rb[j]) * (tmp[j] / r[j])
+    if any_on:   # on the manifold: ds_s/dt = -J(x1) of (43)
+        for j in range(LANES):
+            if on[j] != 0.0:
+                rj = r[j]
+                lr = vlog(rj if rj > 0.0 else 1.0)
+                q1 = 0.0 if rj == 0.0 else vexp(((2 * p1[j] - 1) - 1.0) * lr)
+                q2 = 0.0 if rj == 0.0 else vexp(((2 * g1[j] - 1) - 1.0) * lr)
+                q3 = 0.0 if rj == 0.0 else vexp(((p1[j] + g1[j] - 1) - 1.0) * lr)
+                cj = (a1[j] * a1[j] * p1[j] * q1 + b1[j] * b1[j] * g1[j] * q2
+                      + a1[j] * b1[j] * (p1[j] + g1[j]) * q3)
+                cs[j] = rho2[j]
+                ca[j] = -cj
+                cb[j] = 0.0
+    for j in range(LANES):
+        rs[j] = 0.0
+    for i in range(n):
+        for j in range(LANES):
+            si = X2[i, j] + cs[j] * X1[i, j]                                          # s = x2 + s_s (31)
+            V[i, j] = si
+            rs[j] += si * si
+    bad = False
+    for j in range(LANES):
+        rs[j] = math.sqrt(rs[j])
+        bad |= not (rs[j] > 1e-150 and rs[j] < 1e150)
+    if bad:
+        _lane_norm(V, n, tmp, pa, pb)
+        for j in range(LANES):
+            rs[j] = rs[j] if (rs[j] > 1e-150 and rs[j] < 1e150) else tmp[j]
+    _pow2_lanes(rs, p2, g2, pa, pb)
+    for j in range(LANES):
+        tmp[j] = a2[j] * pa[j] + b2[j] * pb[j]
+    for i in range(n):
+        for j in range(LANES):
+            V[i, j] = tmp[j] * V[i, j] + ca[j] * X1[i, j] + cb[j] * X2[i, j] + FV[i, j] + ZH[i, j]
+
+
+@njit_leaf(inline="always", fastmath=_FM)
+def _sign(x):
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@njit_leaf(fastmath=_FM)
+def _ew_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
+    """(44) for a block, component by component (ftsc.controllers._ew_law and _ew_coeffs)."""
+    a1, b1, p1, g1, eps, l3, l4, a2, b2, p2, g2 = (CPs[0], CPs[1], CPs[2], CPs[3], CPs[4], CPs[5], CPs[6], CPs[7],
+                                                   CPs[8], CPs[9], CPs[10])
+    on = w[0]
+    for i in range(n):
+        any_on = False
+        for j in range(LANES):
+            x = X1[i, j]
+            y = X2[i, j]
+            ax = abs(x)
+            lx = vlog(ax if ax > 0.0 else 1.0)
+            ep = vexp(p1[j] * lx)
+            eg = vexp(g1[j] * lx)
+            xp = 0.0 if ax == 0.0 else ep
+            xg = 0.0 if ax == 0.0 else eg
+            s_out = _sign(x) * (a1[j] * xp + b1[j] * xg)
+            on[j] = 1.0 if y + s_out == 0.0 else 0.0
+            outer = ax > eps[j]
+            s_s = s_out if outer else l3[j] * x + l4[j] * ax * x
+            ds = (a1[j] * p1[j] * xp + b1[j] * g1[j] * xg) / ax * y if outer else l3[j] * y + 2.0 * l4[j] * ax * y
+            V[i, j] = s_s
+            w[1, j] = ds
+        for j in range(LANES):
+            any_on |= on[j] != 0.0
+        if any_on:   # on the manifold: ds_s/dt = -(a1^2 p1 sig^{2p1-1} + b1^2 g1 sig^{2g1-1} + a1 b1 (p1+g1) sig^{p1+g1-1})
+            for j in range(LANES):
+                if on[j] != 0.0:
+                    x = X1[i, j]
+                    ax = abs(x)
+                    lx = vlog(ax if ax > 0.0 else 1.0)
+                    sg = _sign(x)
+                    q1 = sg * vexp((2 * p1[j] - 1) * lx)
+                    q2 = sg * vexp((2 * g1[j] - 1) * lx)
+                    q3 = sg * vexp((p1[j] + g1[j] - 1) * lx)
+                    V[i, j] = _sign(x) * (a1[j] * vexp(p1[j] * lx) + b1[j] * vexp(g1[j] * lx))
+                    w[1, j] = -(a1[j] * a1[j] * p1[j] * q1 + b1[j] * b1[j] * g1[j] * q2
+                                + a1[j] * b1[j] * (p1[j] + g1[j]) * q3)
+        for j in range(LANES):
+            si = X2[i, j] + V[i, j]
+            asi = abs(si)
+            ls = vlog(asi if asi > 0.0 else 1.0)
+            ep = vexp(p2[j] * ls)
+            eg = vexp(g2[j] * ls)
+            sp = 0.0 if asi == 0.0 else ep
+            sgp = 0.0 if asi == 0.0 else eg
+            V[i, j] = _sign(si) * (a2[j] * sp + b2[j] * sgp) + w[1, j] + FV[i, j] + ZH[i, j]
+
+
+@njit_leaf(fastmath=_FM)
+def _block(ip, fp, f0p, code_f0, law, dshared, dp, DPl, CPs, og, gdiag, ginv, tol, X, st, kf, last, acc, up, k0, k1,
+           FV, D, V, U, w, dsh):
+    """Advance one block of LANES trajectories from step k0 to k1 (exclusive); returns the step reached."""
+    n = X.shape[1]
+    x1 = X[0]
+    x2 = X[1]
+    z0 = X[2]
+    z1 = X[3]
+    use_obs = ip[0] != 0
+    nsteps = ip[1]
+    online = ip[2] != 0
+    k_tv2 = ip[3]
+    k_ss = ip[4]
+    dt = fp[0]
+    obs_tol = fp[1]
+    k1o, k2o, k3o, lam = og[0], og[1], og[2], og[3]
+    act = w[20]
+    ee = w[21]
+    k = k0
+    while k < k1:
+        t = k * dt
+        # ---- sample: f0, Delta (t only: once for the block when shared), the law
+        if code_f0 == 0:
+            for i in range(n):
+                for j in range(LANES):
+                    FV[i, j] = f0p[i] * x1[i, j] + f0p[n + i] * x2[i, j] + f0p[2 * n + i]
+        else:
+            nn = n * n
+            for i in range(n):
+                for j in range(LANES):
+                    FV[i, j] = f0p[2 * nn + i]
+                for q in range(n):
+                    for j in range(LANES):
+                        FV[i, j] += f0p[i * n + q] * x1[q, j] + f0p[nn + i * n + q] * x2[q, j]
+        if dshared:
+            for i in range(n):
+                a = dp[n + i]
+                dsh[i] = dp[i] + (a * math.sin(dp[2 * n + i] * t + dp[3 * n + i]) if a != 0.0 else 0.0)
+            for i in range(n):
+                for j in range(LANES):
+                    D[i, j] = dsh[i]
+        else:
+            for j in range(LANES):
+                for i in range(n):
+                    a = DPl[n + i, j]
+                    D[i, j] = DPl[i, j] + (a * math.sin(DPl[2 * n + i, j] * t + DPl[3 * n + i, j]) if a != 0.0
+                                           else 0.0)
+        if law == 0:
+            _sync_law_lanes(n, x1, x2, z1 if use_obs else D, FV, CPs, V, w)
+        else:
+            _ew_law_lanes(n, x1, x2, z1 if use_obs else D, FV, CPs, V, w)
+        for j in range(LANES):
+            act[j] = 1.0 if st[j] == _ST_SUCCESS else 0.0
+            ee[j] = 0.0
+        for i in range(n):
+            for j in range(LANES):
+                U[i, j] = -V[i, j] * ginv[i]
+        for i in range(n):
+            for j in range(LANES):
+                stop = act[j] != 0.0 and not (abs(U[i, j]) <= 1e300)
+                st[j] = _ST_DIVERGED if stop else st[j]
+                kf[j] = k if stop else kf[j]
+                act[j] = 0.0 if stop else act[j]
+        # ---- online metrics (a lane stopped at this step is not counted, as in the scalar loop)
+        for i in range(n):
+            ti = tol[i]
+            for j in range(LANES):
+                last[i, j] = k if (act[j] != 0.0 and abs(x1[i, j]) > ti) else last[i, j]
+                e = z1[i, j] - D[i, j]
+                ee[j] += e * e
+        ot2 = obs_tol * obs_tol
+        for j in range(LANES):
+            last[n, j] = k if (act[j] != 0.0 and ee[j] > ot2) else last[n, j]
+        if online:
+            if k > 0:
+                for j in range(LANES):
+                    ee[j] = 0.0
+                for i in range(n):
+                    for j in range(LANES):
+                        q = U[i, j] - up[i, j]
+                        ee[j] += q * q
+                late = k > k_tv2
+                for j in range(LANES):
+                    du = math.sqrt(ee[j])
+                    on = act[j] != 0.0
+                    acc[2, j] = acc[2, j] + du if on else acc[2, j]
+                    acc[3, j] = acc[3, j] + du if (on and late) else acc[3, j]
+            for i in range(n):
+                for j in range(LANES):
+                    up[i, j] = U[i, j] if act[j] != 0.0 else up[i, j]
+            if k >= k_ss:
+                for j in range(LANES):
+                    ee[j] = 0.0
+                for i in range(n):
+                    for j in range(LANES):
+                        ee[j] += x1[i, j] * x1[i, j]
+                for j in range(LANES):
+                    acc[4, j] = ee[j] if (act[j] != 0.0 and ee[j] > acc[4, j]) else acc[4, j]
+        if k == nsteps:
+            return k + 1
+        # ---- energy, path length, and one Euler step of plant (7) and observer (13) with u held
+        for j in range(LANES):
+            ee[j] = 0.0
+        for i in range(n):
+            for j in range(LANES):
+                ee[j] += U[i, j] * U[i, j]
+        for j in range(LANES):
+            acc[0, j] = acc[0, j] + ee[j] * dt if act[j] != 0.0 else acc[0, j]
+            ee[j] = 0.0
+        for i in range(n):
+            for j in range(LANES):
+                ee[j] += x2[i, j] * x2[i, j]
+        for j in range(LANES):
+            acc[1, j] = acc[1, j] + math.sqrt(ee[j]) * dt if act[j] != 0.0 else acc[1, j]
+        for i in range(n):
+            gi = gdiag[i]
+            for j in range(LANES):
+                kn = FV[i, j] + gi * U[i, j]
+                xv = x2[i, j]
+                e = z0[i, j] - xv
+                ae = abs(e)
+                sq = math.sqrt(ae)
+                pl = vexp(lam * vlog(ae if ae > 0.0 else 1.0))
+                zz = z1[i, j]
+                neg = e < 0.0
+                dz0 = (k1o * sq + k2o * pl + kn + zz) if neg else (-k1o * sq - k2o * pl + kn + zz)
+                dz1 = k3o if neg else -k3o
+                dz0 = kn + zz if ae == 0.0 else dz0
+                dz1 = 0.0 if ae == 0.0 else dz1
+                on = act[j] != 0.0
+                x1[i, j] = x1[i, j] + dt * xv if on else x1[i, j]
+                x2[i, j] = xv + dt * (kn + D[i, j]) if on else xv
+                z0[i, j] = z0[i, j] + dt * dz0 if on else z0[i, j]
+                z1[i, j] = zz + dt * dz1 if on else zz
+        for i in range(4):
+            for q in range(n):
+                for j in range(LANES):
+                    stop = act[j] != 0.0 and not (abs(X[i, q, j]) <= 1e300)
+                    st[j] = _ST_DIVERGED if stop else st[j]
+                    kf[j] = k + 1 if stop else kf[j]
+                    act[j] = 0.0 if stop else act[j]
+        k += 1
+    return k
+
+
+@njit(nogil=True, fastmath=_FM)
+def simd_blocks(ip, fp, f0p, code_f0, law, dshared, dp, DPs, CPs, og, gdiag, ginv, tol, S, ST, KF, LAST, ACC, UP,
+                KB, k1, b0, b1):
+    """Advance blocks b0 .. b1-1 to step k1 (compiled nogil: threads run sets of blocks in parallel)."""
+    n = S.shape[2]
+    FV = np.empty((n, LANES))
+    D = np.empty((n, LANES))
+    V = np.empty((n, LANES))
+    U = np.empty((n, LANES))
+    w = np.zeros((24, LANES))
+    dsh = np.empty(n)
+    for b in range(b0, b1):
+        if KB[b] >= k1:
+            continue
+        alive = False
+        for j in range(LANES):
+            alive |= ST[b, j] == _ST_SUCCESS
+        if not alive:
+            continue
+        KB[b] = _block(ip, fp, f0p, code_f0, law, dshared, dp, DPs[b], CPs[b], og, gdiag, ginv, tol, S[b], ST[b],
+                       KF[b], LAST[b], ACC[b], UP[b], KB[b], k1, FV, D, V, U, w, dsh)
