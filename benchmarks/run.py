@@ -29,8 +29,8 @@ X2 = np.zeros(3)
 P = ftsc.table2()
 CTRL = SynchronizedController.from_params(P)
 PLANT = table2_plant()
-CAP_S = float(os.environ.get("FTSC_BENCH_CAP_S", "20"))   # wall-time cap for the slow baselines
-T_CMP = 0.02                                                  # accuracy compared at this time
+CAP_S = float(os.environ.get("FTSC_BENCH_CAP_S", "20"))  # wall-time cap for the slow baselines
+T_CMP = 0.02  # accuracy compared at this time
 
 
 def best(f, repeat=3):
@@ -44,9 +44,11 @@ def best(f, repeat=3):
 
 
 def compile_time() -> float:
-    code = ("import time;t=time.perf_counter();import ftsc;p=ftsc.table2();"
-            "ftsc.simulate(ftsc.table2_plant(),ftsc.table2_controller('sync'),p.observer,[1,2,3],[0,0,0],"
-            "T=1e-3,dt=1e-4);print(time.perf_counter()-t)")
+    code = (
+        "import time;t=time.perf_counter();import ftsc;p=ftsc.table2();"
+        "ftsc.simulate(ftsc.table2_plant(),ftsc.table2_controller('sync'),p.observer,[1,2,3],[0,0,0],"
+        "T=1e-3,dt=1e-4);print(time.perf_counter()-t)"
+    )
     with tempfile.TemporaryDirectory() as d:
         env = dict(os.environ, NUMBA_CACHE_DIR=d)
         r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
@@ -115,9 +117,17 @@ def compile_once() -> dict:
     # earlier run: what each further plant of a user's costs
     with tempfile.TemporaryDirectory() as d:
         env = dict(os.environ, NUMBA_CACHE_DIR=d)
-        subprocess.run([sys.executable, "-c", "import ftsc; p = ftsc.table2(); ftsc.simulate(ftsc.table2_plant(), "
-                        "ftsc.table2_controller('sync'), p.observer, [1, 2, 3], [0, 0, 0], T=1e-3, dt=1e-4)"],
-                       capture_output=True, env=env, check=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                "import ftsc; p = ftsc.table2(); ftsc.simulate(ftsc.table2_plant(), "
+                "ftsc.table2_controller('sync'), p.observer, [1, 2, 3], [0, 0, 0], T=1e-3, dt=1e-4)",
+            ],
+            capture_output=True,
+            env=env,
+            check=True,
+        )
         out["new_plant_ftsc_cached"] = _user(_USER_RUN.format(examples=ex, batch=False), env)
     # a plant typed at the prompt (no source file): Numba cannot cache it; the cost in every process
     times = []
@@ -126,8 +136,9 @@ def compile_once() -> dict:
         times.append(float(r.stdout.strip().splitlines()[-1]))
     out["no_source_each_process_s"] = times
     # the same plant as plain Python functions (the interpreted loop)
-    py = ftsc.AffinePlant.from_functions(3, lambda x1, x2, t: 5.0 * x1, lambda x1, x2, t: 2.0 * np.eye(3),
-                                         ftsc.table2_disturbance())
+    py = ftsc.AffinePlant.from_functions(
+        3, lambda x1, x2, t: 5.0 * x1, lambda x1, x2, t: 2.0 * np.eye(3), ftsc.table2_disturbance()
+    )
     steps = 2000
     t0 = time.perf_counter()
     ftsc.simulate(py, CTRL, P.observer, X1, X2, T=steps * 1e-4, dt=1e-4)
@@ -148,7 +159,7 @@ def rhs_factory():
 
     def F(t, y):
         # the compiled functions themselves, without the argument checks of the Python helpers
-        x1, x2, z0, z1 = (np.ascontiguousarray(y[i:i + n]) for i in range(0, 4 * n, n))
+        x1, x2, z0, z1 = (np.ascontiguousarray(y[i : i + n]) for i in range(0, 4 * n, n))
         f0, G, d, v = np.empty(n), np.empty((n, n)), np.empty(n), np.empty(n)
         plant.f0(x1, x2, t, plant.f0_params, f0)
         plant.G0(x1, x2, t, plant.G0_params, G)
@@ -159,6 +170,7 @@ def rhs_factory():
         dz0, dz1 = np.empty(n), np.empty(n)
         _observer_rhs(z0, z1, x2, known, gains, dz0, dz1)
         return np.concatenate([x2, known + d, dz0, dz1])
+
     return F
 
 
@@ -191,8 +203,13 @@ def bench_solve_ivp(T):
     if x_cmp is None:  # accuracy from a short uncapped run
         short = solve_ivp(F, (0.0, T_CMP), y0, method="RK45", rtol=1e-6, atol=1e-6)
         x_cmp = short.y[:3, -1]
-    return {"wall_s": wall, "reached_s": reached, "capped": capped,
-            "extrapolated_s": wall * T / reached if reached > 0 else float("inf"), "x1_at_cmp": x_cmp}
+    return {
+        "wall_s": wall,
+        "reached_s": reached,
+        "capped": capped,
+        "extrapolated_s": wall * T / reached if reached > 0 else float("inf"),
+        "x1_at_cmp": x_cmp,
+    }
 
 
 def bench_control(T_short):
@@ -208,6 +225,23 @@ def bench_control(T_short):
     x = np.asarray(resp.states)
     k = int(np.argmin(np.abs(tp - T_CMP)))
     return {"wall_s": wall, "reached_s": T_short, "x1_at_cmp": x[:3, k]}
+
+
+def bench_control_adapter(h=1e-3, T=2.0) -> dict:
+    """python-control simulating ftsc's loop (ftsc.interop.control) against ftsc.simulate on the same problem."""
+    import control as ct
+
+    from ftsc.interop.control import closed_loop, controller_system, initial_state, plant_system
+
+    loop = closed_loop(plant_system(PLANT, dt=h), controller_system(PLANT, CTRL, P.observer, h))
+    t = np.arange(int(round(T / h)) + 1) * h
+    t0 = time.perf_counter()
+    resp = ct.input_output_response(loop, t, 0, initial_state(PLANT, X1, X2))
+    wall_ct = time.perf_counter() - t0
+    ftsc.simulate(PLANT, CTRL, P.observer, X1, X2, T=T, dt=h)
+    wall_f, ref = best(lambda: ftsc.simulate(PLANT, CTRL, P.observer, X1, X2, T=T, dt=h))
+    err = float(np.abs(np.asarray(resp.outputs)[:3].T - ref.x1).max())
+    return {"h": h, "T": T, "control_s": wall_ct, "ftsc_s": wall_f, "ratio": wall_ct / wall_f, "max_abs_diff": err}
 
 
 def bench_numpy_loop(dt, steps):
@@ -241,26 +275,36 @@ def bench_c_reference(X1, steps, dt, threads) -> dict:
         vec = sorted({w for w in syms.split() if w.startswith("_ZGV")})
         B, n = X1.shape
         d0 = PLANT.disturbance_params
-        lines = [f"{n} {B} {steps} {dt!r} 1e-4", " ".join(map(repr, CTRL.cp.tolist())),
-                 " ".join(map(repr, [P.observer.k1, P.observer.k2, P.observer.k3, P.observer.lam])),
-                 " ".join(map(repr, PLANT.f0_params.tolist())),
-                 " ".join(map(repr, np.diag(PLANT.eval_G0(np.zeros(n), np.zeros(n))).tolist())),
-                 " ".join(map(repr, np.asarray(d0, float).ravel().tolist()))]
+        lines = [
+            f"{n} {B} {steps} {dt!r} 1e-4",
+            " ".join(map(repr, CTRL.cp.tolist())),
+            " ".join(map(repr, [P.observer.k1, P.observer.k2, P.observer.k3, P.observer.lam])),
+            " ".join(map(repr, PLANT.f0_params.tolist())),
+            " ".join(map(repr, np.diag(PLANT.eval_G0(np.zeros(n), np.zeros(n))).tolist())),
+            " ".join(map(repr, np.asarray(d0, float).ravel().tolist())),
+        ]
         Z = np.zeros_like(X1)
         for A in (X1, Z, Z, Z):
             lines.append(" ".join(map(repr, A.ravel().tolist())))
         env = dict(os.environ, OMP_NUM_THREADS=str(threads))
         best_s, out = float("inf"), None
         for _ in range(2):
-            r = subprocess.run([str(exe)], input="\n".join(lines) + "\n", capture_output=True, text=True, env=env,
-                               check=True)
+            r = subprocess.run(
+                [str(exe)], input="\n".join(lines) + "\n", capture_output=True, text=True, env=env, check=True
+            )
             head, *rows = r.stdout.strip().splitlines()
             sec = float(head.split()[1])
             if sec < best_s:
                 best_s, out = sec, rows
     vals = np.array([[float(v) for v in row.split()] for row in out])
-    return {"wall_s": best_s, "traj_steps_per_s": B * steps / best_s, "flags": " ".join(flags + ["-lmvec"]),
-            "libmvec_symbols": vec, "energy": vals[:, 0], "last_above": vals[:, 2:]}
+    return {
+        "wall_s": best_s,
+        "traj_steps_per_s": B * steps / best_s,
+        "flags": " ".join(flags + ["-lmvec"]),
+        "libmvec_symbols": vec,
+        "energy": vals[:, 0],
+        "last_above": vals[:, 2:],
+    }
 
 
 def main():
@@ -284,24 +328,31 @@ def main():
         per = {}
         for disc in ("explicit", "implicit"):
             ftsc.simulate(PLANT, c, P.observer, X1, X2, T=0.01, dt=1e-5, discretization=disc)
-            t, _ = best(lambda c=c, disc=disc: ftsc.simulate(PLANT, c, P.observer, X1, X2, T=10.0, dt=1e-5,
-                                                              save_every=N, discretization=disc))
+            t, _ = best(
+                lambda c=c, disc=disc: ftsc.simulate(
+                    PLANT, c, P.observer, X1, X2, T=10.0, dt=1e-5, save_every=N, discretization=disc
+                )
+            )
             per[disc] = t / N * 1e9
-        res["implicit"][kind] = {"explicit_ns_per_step": per["explicit"], "implicit_ns_per_step": per["implicit"],
-                                 "ratio": per["implicit"] / per["explicit"]}
+        res["implicit"][kind] = {
+            "explicit_ns_per_step": per["explicit"],
+            "implicit_ns_per_step": per["implicit"],
+            "ratio": per["implicit"] / per["explicit"],
+        }
 
     print("batch 1000 x 1e5 steps ...", flush=True)
     rng = np.random.default_rng(0)
     B, steps = 1000, 10**5
     BX1 = rng.uniform(-10, 10, (B, 3))
     simulate_batch(PLANT, CTRL, P.observer, BX1[:4], np.zeros((4, 3)), T=1e-3, dt=1e-4)
-    t_batch, _ = best(lambda: simulate_batch(PLANT, CTRL, P.observer, BX1, np.zeros((B, 3)), T=10.0, dt=1e-4),
-                      repeat=2)
+    t_batch, _ = best(lambda: simulate_batch(PLANT, CTRL, P.observer, BX1, np.zeros((B, 3)), T=10.0, dt=1e-4), repeat=2)
     res["batch_traj_steps_per_s"] = B * steps / t_batch
     res["batch_wall_s"] = t_batch
     res["cores"] = os.cpu_count()
-    t_scalar, _ = best(lambda: simulate_batch(PLANT, CTRL, P.observer, BX1, np.zeros((B, 3)), T=10.0, dt=1e-4,
-                                              vectorized=False), repeat=1)
+    t_scalar, _ = best(
+        lambda: simulate_batch(PLANT, CTRL, P.observer, BX1, np.zeros((B, 3)), T=10.0, dt=1e-4, vectorized=False),
+        repeat=1,
+    )
     res["batch_scalar_traj_steps_per_s"] = B * steps / t_scalar
 
     print("C reference of the batch loop (gcc, libmvec) ...", flush=True)
@@ -340,59 +391,135 @@ def main():
     res["control"]["error_at_cmp"] = float(np.abs(pc["x1_at_cmp"] - x_ref).max())
     res["speedup_vs_control"] = res["control"]["extrapolated_s"] / t_single
 
+    print("python-control running ftsc's loop (ftsc.interop.control) ...", flush=True)
+    res["control_adapter"] = bench_control_adapter()
+
     print("NumPy step loop ...", flush=True)
     steps_np = int(round(T_CMP / 1e-5))
     nl = bench_numpy_loop(1e-5, steps_np)
-    res["numpy_loop"] = {"wall_s": nl["wall_s"], "steps": steps_np, "ns_per_step": nl["wall_s"] / steps_np * 1e9,
-                         "error_at_cmp": float(np.abs(nl["x1"] - x_ref).max())}
+    res["numpy_loop"] = {
+        "wall_s": nl["wall_s"],
+        "steps": steps_np,
+        "ns_per_step": nl["wall_s"] / steps_np * 1e9,
+        "error_at_cmp": float(np.abs(nl["x1"] - x_ref).max()),
+    }
     res["speedup_vs_numpy_loop"] = (nl["wall_s"] / steps_np) / (t_single / N)
-    res["targets"] = {"single_ns_per_step": 150, "batch_traj_steps_per_s": 50e6, "ftsc_over_c_time": 1.5,
-                      "montecarlo_10k_s": 30.0, "speedup_vs_solve_ivp": 1000,
-                      "user_first_call_warm_simulate_s": 2.0, "user_first_call_warm_batch_s": 3.0,
-                      "user_cold_compile_s": 15.0, "implicit_over_explicit_step": 2.0}
-    res["accuracy_note"] = (f"max |x1 - x1_ref| at t = {T_CMP} s against ftsc at dt = 1e-6; adaptive baselines "
-                            "evaluate the law continuously, ftsc samples and holds it")
+    res["targets"] = {
+        "single_ns_per_step": 150,
+        "batch_traj_steps_per_s": 50e6,
+        "ftsc_over_c_time": 1.5,
+        "montecarlo_10k_s": 30.0,
+        "speedup_vs_solve_ivp": 1000,
+        "user_first_call_warm_simulate_s": 2.0,
+        "user_first_call_warm_batch_s": 3.0,
+        "user_cold_compile_s": 15.0,
+        "implicit_over_explicit_step": 2.0,
+    }
+    res["accuracy_note"] = (
+        f"max |x1 - x1_ref| at t = {T_CMP} s against ftsc at dt = 1e-6; adaptive baselines "
+        "evaluate the law continuously, ftsc samples and holds it"
+    )
 
     (HERE / "results.json").write_text(json.dumps(res, indent=2) + "\n")
     rows = [
-        ("ftsc single trajectory", f"{res['single_ns_per_step']:.0f} ns/step", f"{t_single:.2f} s for 10 s @ 1e-5",
-         f"{res['ftsc_error_at_cmp']:.1e}", "target <= 150 ns/step"),
-        ("ftsc batch (1000 x 1e5)", f"{res['batch_traj_steps_per_s'] / 1e6:.1f} M traj-steps/s",
-         f"{t_batch:.1f} s on {res['cores']} cores", "-", "target >= 50 M/s"),
-        ("ftsc batch, scalar loop", f"{res['batch_scalar_traj_steps_per_s'] / 1e6:.1f} M traj-steps/s", "-", "-",
-         f"vector kernel {res['batch_traj_steps_per_s'] / res['batch_scalar_traj_steps_per_s']:.2f}x"),
-        ("solve_ivp RK45 1e-6", f"{'capped, ' if si['capped'] else ''}reached {si['reached_s']:.3g} s",
-         f"{si['extrapolated_s']:.0f} s for 10 s (extrapolated)" if si["capped"] else f"{si['wall_s']:.1f} s",
-         f"{res['solve_ivp']['error_at_cmp']:.1e}", f"ftsc {res['speedup_vs_solve_ivp']:.0f}x faster"),
-        ("python-control i/o response", f"{pc['wall_s']:.2f} s for {pc['reached_s']} s",
-         f"{res['control']['extrapolated_s']:.0f} s for 10 s (extrapolated)",
-         f"{res['control']['error_at_cmp']:.1e}", f"ftsc {res['speedup_vs_control']:.0f}x faster"),
-        ("NumPy step loop", f"{res['numpy_loop']['ns_per_step'] / 1e3:.1f} us/step", f"{steps_np} steps",
-         f"{res['numpy_loop']['error_at_cmp']:.1e}", f"ftsc {res['speedup_vs_numpy_loop']:.0f}x faster"),
+        (
+            "ftsc single trajectory",
+            f"{res['single_ns_per_step']:.0f} ns/step",
+            f"{t_single:.2f} s for 10 s @ 1e-5",
+            f"{res['ftsc_error_at_cmp']:.1e}",
+            "target <= 150 ns/step",
+        ),
+        (
+            "ftsc batch (1000 x 1e5)",
+            f"{res['batch_traj_steps_per_s'] / 1e6:.1f} M traj-steps/s",
+            f"{t_batch:.1f} s on {res['cores']} cores",
+            "-",
+            "target >= 50 M/s",
+        ),
+        (
+            "ftsc batch, scalar loop",
+            f"{res['batch_scalar_traj_steps_per_s'] / 1e6:.1f} M traj-steps/s",
+            "-",
+            "-",
+            f"vector kernel {res['batch_traj_steps_per_s'] / res['batch_scalar_traj_steps_per_s']:.2f}x",
+        ),
+        (
+            "solve_ivp RK45 1e-6",
+            f"{'capped, ' if si['capped'] else ''}reached {si['reached_s']:.3g} s",
+            f"{si['extrapolated_s']:.0f} s for 10 s (extrapolated)" if si["capped"] else f"{si['wall_s']:.1f} s",
+            f"{res['solve_ivp']['error_at_cmp']:.1e}",
+            f"ftsc {res['speedup_vs_solve_ivp']:.0f}x faster",
+        ),
+        (
+            "python-control i/o response",
+            f"{pc['wall_s']:.2f} s for {pc['reached_s']} s",
+            f"{res['control']['extrapolated_s']:.0f} s for 10 s (extrapolated)",
+            f"{res['control']['error_at_cmp']:.1e}",
+            f"ftsc {res['speedup_vs_control']:.0f}x faster",
+        ),
+        (
+            "NumPy step loop",
+            f"{res['numpy_loop']['ns_per_step'] / 1e3:.1f} us/step",
+            f"{steps_np} steps",
+            f"{res['numpy_loop']['error_at_cmp']:.1e}",
+            f"ftsc {res['speedup_vs_numpy_loop']:.0f}x faster",
+        ),
     ]
+    ca = res["control_adapter"]
+    rows.append(
+        (
+            "python-control, ftsc's loop",
+            f"{ca['control_s']:.2f} s for {ca['T']:g} s @ {ca['h']:g}",
+            f"ftsc.simulate {ca['ftsc_s'] * 1e3:.2f} ms",
+            f"diff {ca['max_abs_diff']:.0e}",
+            f"ftsc {ca['ratio']:.0f}x faster",
+        )
+    )
     if "ftsc_over_c_time" in res:
         c = res["c_reference"]
-        rows.append(("C reference (gcc, libmvec)", f"{c['traj_steps_per_s'] / 1e6:.1f} M traj-steps/s",
-                     f"{c['wall_s']:.1f} s (gcc {' '.join(c['flags'].split()[:3])})", f"E {c['energy_max_rel_diff']:.0e}",
-                     f"ftsc time / C time {res['ftsc_over_c_time']:.2f}  target <= 1.5"))
-    rows.append(("Monte Carlo 10k x 10 s @ 1e-4", f"{res['montecarlo_10k_s']:.1f} s", f"kernel {res['montecarlo_kernel']}",
-                 "-", "target <= 30 s"))
+        rows.append(
+            (
+                "C reference (gcc, libmvec)",
+                f"{c['traj_steps_per_s'] / 1e6:.1f} M traj-steps/s",
+                f"{c['wall_s']:.1f} s (gcc {' '.join(c['flags'].split()[:3])})",
+                f"E {c['energy_max_rel_diff']:.0e}",
+                f"ftsc time / C time {res['ftsc_over_c_time']:.2f}  target <= 1.5",
+            )
+        )
+    rows.append(
+        (
+            "Monte Carlo 10k x 10 s @ 1e-4",
+            f"{res['montecarlo_10k_s']:.1f} s",
+            f"kernel {res['montecarlo_kernel']}",
+            "-",
+            "target <= 30 s",
+        )
+    )
     co = res["compile_once"]
     print(f"\ncompile time (fresh cache): {res['compile_s']:.1f} s")
     print("a user's njit plant (two-link arm), fresh processes -- first call / whole process:")
-    for k, label, target in (("cold_simulate", "cold cache, simulate", 15.0), ("warm_simulate", "warm cache, simulate", 2.0),
-                             ("warm_batch", "warm cache, simulate_batch", 3.0),
-                             ("cold_batch_first", "cold cache, simulate_batch first", 15.0),
-                             ("new_plant_ftsc_cached", "new plant, ftsc's own code cached", 15.0)):
+    for k, label, target in (
+        ("cold_simulate", "cold cache, simulate", 15.0),
+        ("warm_simulate", "warm cache, simulate", 2.0),
+        ("warm_batch", "warm cache, simulate_batch", 3.0),
+        ("cold_batch_first", "cold cache, simulate_batch first", 15.0),
+        ("new_plant_ftsc_cached", "new plant, ftsc's own code cached", 15.0),
+    ):
         v = co[k]
-        print(f"  {label:<34}{v['first_call_s']:6.2f} s / {v['total_s']:6.2f} s   target <= {target:g} s"
-              f"   ({'met' if v['total_s'] <= target else 'NOT met'})")
-    print(f"  compiled loop for the arm: {co['warm_simulate']['ns_per_step']:.0f} ns/step; plain Python plant: "
-          f"{co['python_plant_us_per_step']:.1f} us/step; a plant with no source file (typed at the prompt) compiles "
-          f"in every process: {', '.join(f'{t:.1f}' for t in co['no_source_each_process_s'])} s")
+        print(
+            f"  {label:<34}{v['first_call_s']:6.2f} s / {v['total_s']:6.2f} s   target <= {target:g} s"
+            f"   ({'met' if v['total_s'] <= target else 'NOT met'})"
+        )
+    print(
+        f"  compiled loop for the arm: {co['warm_simulate']['ns_per_step']:.0f} ns/step; plain Python plant: "
+        f"{co['python_plant_us_per_step']:.1f} us/step; a plant with no source file (typed at the prompt) compiles "
+        f"in every process: {', '.join(f'{t:.1f}' for t in co['no_source_each_process_s'])} s"
+    )
     for kind, v in res["implicit"].items():
-        print(f"implicit step ({kind}): {v['implicit_ns_per_step']:.0f} ns vs explicit {v['explicit_ns_per_step']:.0f} ns"
-              f" = {v['ratio']:.2f}x   target <= 2x   ({'met' if v['ratio'] <= 2.0 else 'NOT met'})")
+        print(
+            f"implicit step ({kind}): {v['implicit_ns_per_step']:.0f} ns vs explicit {v['explicit_ns_per_step']:.0f} ns"
+            f" = {v['ratio']:.2f}x   target <= 2x   ({'met' if v['ratio'] <= 2.0 else 'NOT met'})"
+        )
     print(f"{'implementation':<30}{'speed':<34}{'wall':<36}{'err@0.02s':<11}ratio")
     for r in rows:
         print(f"{r[0]:<30}{r[1]:<34}{r[2]:<36}{r[3]:<11}{r[4]}")
