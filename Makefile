@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.ftsc-installed
 TSTAMP := $(VENV)/.ftsc-test-installed
 
-.PHONY: reproduce test bench clean
+.PHONY: reproduce test lint bench clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,11 @@ reproduce: $(STAMP)
 
 test: $(TSTAMP)
 	$(PY) -m pytest -q -n auto --dist loadfile   # one worker per core; a test file stays on one worker
+
+lint: $(TSTAMP)
+	$(VENV)/bin/ruff check ftsc tests benchmarks examples
+	$(VENV)/bin/ruff format --check ftsc tests benchmarks examples
+	$(VENV)/bin/mypy
 
 bench: $(TSTAMP)
 	$(PY) -m pip install -q -e '.[test,bench]'

@@ -47,8 +47,11 @@ def arm_f0(x1, x2, t, p, out):
     m1, m2, l1, l2, grav = p[0], p[1], p[2], p[3], p[4]
     M11, M12, M22 = _mass(x1[1], p)
     h = m2 * l1 * l2 * math.sin(x1[1])
-    b1 = -h * (2.0 * x2[0] * x2[1] + x2[1] * x2[1]) + (m1 + m2) * grav * l1 * math.cos(x1[0]) \
+    b1 = (
+        -h * (2.0 * x2[0] * x2[1] + x2[1] * x2[1])
+        + (m1 + m2) * grav * l1 * math.cos(x1[0])
         + m2 * grav * l2 * math.cos(x1[0] + x1[1])
+    )
     b2 = h * x2[0] * x2[0] + m2 * grav * l2 * math.cos(x1[0] + x1[1])
     det = M11 * M22 - M12 * M12
     out[0] = -(M22 * b1 - M12 * b2) / det
@@ -101,15 +104,24 @@ def delta_bound(v_max: float, samples: int = 200) -> float:
     return worst
 
 
-V_MAX = 2.0   # rad/s: the bound delta holds while |q2'| stays below this (checked after the run)
+V_MAX = 2.0  # rad/s: the bound delta holds while |q2'| stays below this (checked after the run)
 
 
 def arm_plant() -> ftsc.AffinePlant:
-    return ftsc.AffinePlant(2, arm_f0, arm_G0, arm_disturbance, ARM, ARM, np.concatenate([ARM, TORQUE]),
-                            delta_bound=delta_bound(V_MAX), name="two-link arm")
+    return ftsc.AffinePlant(
+        2,
+        arm_f0,
+        arm_G0,
+        arm_disturbance,
+        ARM,
+        ARM,
+        np.concatenate([ARM, TORQUE]),
+        delta_bound=delta_bound(V_MAX),
+        name="two-link arm",
+    )
 
 
-DEADLINE = 5.0   # s: the settling-time bound we want
+DEADLINE = 5.0  # s: the settling-time bound we want
 
 
 def main(fast: bool = False, out: Path | None = None) -> dict:
@@ -118,26 +130,34 @@ def main(fast: bool = False, out: Path | None = None) -> dict:
     # sigma bounds ||z1(0) - Delta(0)||: with z1(0) = 0 that is ||M(q0)^-1 tau_d(0)||, for every start q0
     sigma = max(plant.initial_disturbance_norm(np.array([0.0, q2]), dq0) for q2 in np.linspace(-math.pi, math.pi, 721))
     params = ftsc.table2().replace(sigma=sigma, delta=plant.delta_bound)
-    print(f"Assumption 1 for the arm: sigma = {sigma:.4f} (max ||M^-1 tau_d(0)||), delta = {plant.delta_bound:.4f} "
-          f"(for |q2'| <= {V_MAX:g} rad/s); with Table 2 gains T_ob (14) = {params.observer_bound().T_ob:.3f} s, "
-          f"T_c (37) = {params.controller_bound().T_c:.3f} s")
+    print(
+        f"Assumption 1 for the arm: sigma = {sigma:.4f} (max ||M^-1 tau_d(0)||), delta = {plant.delta_bound:.4f} "
+        f"(for |q2'| <= {V_MAX:g} rad/s); with Table 2 gains T_ob (14) = {params.observer_bound().T_ob:.3f} s, "
+        f"T_c (37) = {params.controller_bound().T_c:.3f} s"
+    )
     design = ftsc.design.design_for_deadline(params, DEADLINE, plant=plant)
-    print(f"design for T_c = {DEADLINE:g} s: controller gains x {design.controller_scale:.3f}, observer gains x "
-          f"{design.observer_scale:.3f} (T_ob = {design.T_ob:.3f} s)")
+    print(
+        f"design for T_c = {DEADLINE:g} s: controller gains x {design.controller_scale:.3f}, observer gains x "
+        f"{design.observer_scale:.3f} (T_ob = {design.T_ob:.3f} s)"
+    )
     ctrl = design.controller("sync")
     t0 = time.perf_counter()
     r = ftsc.simulate(plant, ctrl, design.params.observer, q0, dq0, T=8.0, dt=1e-4, save_every=10)
     t_run = time.perf_counter() - t0
     st = ftsc.metrics.relative_settling_times(r, 1e-3)
     vmax = float(np.abs(r.x2[:, 1]).max())
-    print(f"simulate: {r.message} in {t_run:.2f} s (a first compile, or a load from the cache, included); joints "
-          f"arrive at {st[0]:.3f} and {st[1]:.3f} s (tolerance 1e-3 of their size); max |q2'| = {vmax:.2f} rad/s")
+    print(
+        f"simulate: {r.message} in {t_run:.2f} s (a first compile, or a load from the cache, included); joints "
+        f"arrive at {st[0]:.3f} and {st[1]:.3f} s (tolerance 1e-3 of their size); max |q2'| = {vmax:.2f} rad/s"
+    )
     n_mc = 8 if fast else 200
     t0 = time.perf_counter()
     s = design.verify(plant, n_mc, 1.0, dt=1e-4, progress=None).summary()
-    print(f"Monte Carlo, {n_mc} starts with ||q(0)||, ||q'(0)||, ||z0(0) - q'(0)|| <= 1: worst settling "
-          f"{s['max_settling_time']:.3f} s against T_c = {s['T_c']:.3f} s, failures {s['failures']} "
-          f"({time.perf_counter() - t0:.1f} s)")
+    print(
+        f"Monte Carlo, {n_mc} starts with ||q(0)||, ||q'(0)||, ||z0(0) - q'(0)|| <= 1: worst settling "
+        f"{s['max_settling_time']:.3f} s against T_c = {s['T_c']:.3f} s, failures {s['failures']} "
+        f"({time.perf_counter() - t0:.1f} s)"
+    )
     fig = ftsc.plots.plot_response(r, labels=["two-link arm, synchronized (28)"], tol=1e-3)
     path = Path(out or ".") / "arm_response.png"
     fig.savefig(path, dpi=120)

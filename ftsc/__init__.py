@@ -10,8 +10,9 @@ ftsc never changes the matplotlib backend.
 
 import importlib as _importlib
 
-from ._version import __version__
 from ._checks import FTSCWarning, InputError, InputTypeError, InputValueError
+from ._kernel import Status
+from ._version import __version__
 from .bounds import (
     ClassicalControllerBound,
     ControllerBound,
@@ -22,6 +23,14 @@ from .bounds import (
     observer_bound,
     polyakov_bound,
 )
+from .controllers import (
+    Controller,
+    ElementwiseController,
+    SynchronizedController,
+    ZeroInput,
+    table2_controller,
+)
+from .observer import IdealEstimate, observer_rhs
 from .params import (
     TABLE2_SIGMA,
     DisturbanceBounds,
@@ -31,24 +40,32 @@ from .params import (
     SlidingManifold,
     table2,
 )
-from .signs import sig_c, sig_n, sign_c, sign_n
-from .observer import IdealEstimate, observer_rhs
-from .controllers import (
-    Controller,
-    ElementwiseController,
-    SynchronizedController,
-    ZeroInput,
-    table2_controller,
-)
 from .plants import AffinePlant, SinusoidalDisturbance, linear_plant, table2_disturbance, table2_plant
-from ._kernel import Status
+from .signs import sig_c, sig_n, sign_c, sign_n
 from .simulate import SimulationResult, simulate
 
-_SUBMODULES = ("batch", "montecarlo", "design", "plots", "metrics", "paper", "checkpoint", "distributed", "cli",
-               "implicit", "sampling")
+_SUBMODULES = (
+    "batch",
+    "montecarlo",
+    "design",
+    "plots",
+    "metrics",
+    "paper",
+    "checkpoint",
+    "distributed",
+    "cli",
+    "implicit",
+    "sampling",
+)
 #: names loaded from their submodule on first use
-_LAZY = {"simulate_batch": "batch", "BatchResult": "batch", "run_montecarlo": "montecarlo",
-         "MonteCarloResult": "montecarlo", "design_for_deadline": "design", "Design": "design"}
+_LAZY = {
+    "simulate_batch": "batch",
+    "BatchResult": "batch",
+    "run_montecarlo": "montecarlo",
+    "MonteCarloResult": "montecarlo",
+    "design_for_deadline": "design",
+    "Design": "design",
+}
 
 
 def __getattr__(name):
@@ -64,16 +81,49 @@ def __dir__():
 
 
 __all__ = [
-    "sign_c", "sig_c", "sign_n", "sig_n",
-    "gamma", "polyakov_bound", "observer_bound", "controller_bound", "classical_controller_bound",
-    "ObserverBound", "ControllerBound", "ClassicalControllerBound",
-    "ObserverGains", "SlidingManifold", "ReachingLaw", "DisturbanceBounds", "FTSCParams",
-    "table2", "TABLE2_SIGMA",
-    "observer_rhs", "IdealEstimate",
-    "Controller", "SynchronizedController", "ElementwiseController", "ZeroInput", "table2_controller",
-    "AffinePlant", "SinusoidalDisturbance", "linear_plant", "table2_plant", "table2_disturbance",
-    "simulate", "SimulationResult", "Status", "simulate_batch", "BatchResult",
-    "run_montecarlo", "MonteCarloResult", "design_for_deadline", "Design",
-    "InputError", "InputValueError", "InputTypeError", "FTSCWarning",
+    "sign_c",
+    "sig_c",
+    "sign_n",
+    "sig_n",
+    "gamma",
+    "polyakov_bound",
+    "observer_bound",
+    "controller_bound",
+    "classical_controller_bound",
+    "ObserverBound",
+    "ControllerBound",
+    "ClassicalControllerBound",
+    "ObserverGains",
+    "SlidingManifold",
+    "ReachingLaw",
+    "DisturbanceBounds",
+    "FTSCParams",
+    "table2",
+    "TABLE2_SIGMA",
+    "observer_rhs",
+    "IdealEstimate",
+    "Controller",
+    "SynchronizedController",
+    "ElementwiseController",
+    "ZeroInput",
+    "table2_controller",
+    "AffinePlant",
+    "SinusoidalDisturbance",
+    "linear_plant",
+    "table2_plant",
+    "table2_disturbance",
+    "simulate",
+    "SimulationResult",
+    "Status",
+    "simulate_batch",
+    "BatchResult",
+    "run_montecarlo",
+    "MonteCarloResult",
+    "design_for_deadline",
+    "Design",
+    "InputError",
+    "InputValueError",
+    "InputTypeError",
+    "FTSCWarning",
     "__version__",
 ]

@@ -39,8 +39,9 @@ def _describe(args):
     return ", ".join(parts)
 
 
-def check_out_function(fn, label: str, args: tuple, signature: str, returning_hint: str,
-                       require_finite: bool = True) -> np.ndarray:
+def check_out_function(
+    fn, label: str, args: tuple, signature: str, returning_hint: str, require_finite: bool = True
+) -> np.ndarray:
     """Call ``fn(*args)`` where ``args[-1]`` is the output array; returns the output.
 
     ``label`` names the function (e.g. "plant f0"), ``signature`` is the expected
@@ -60,22 +61,25 @@ def _check(fn, label, args, signature, returning_hint, require_finite):
     got = _n_params(fn)
     if got is not None and got != want:
         extra = f"; {returning_hint}" if got == want - 2 or got == want - 1 else ""
-        raise InputTypeError(f"{label} must have the signature {signature} ({want} arguments, writing into out); "
-                             f"it takes {got}{extra}")
+        raise InputTypeError(
+            f"{label} must have the signature {signature} ({want} arguments, writing into out); it takes {got}{extra}"
+        )
     out = args[-1]
     out.fill(np.nan)
     shape = out.shape
     py = getattr(fn, "py_func", None)
     err = None
     ret = None
-    for f in ((py, fn) if py is not None else (fn,)):
+    for f in (py, fn) if py is not None else (fn,):
         try:
             ret = f(*args)
             err = None
             break
         except IndexError as e:
-            raise InputValueError(f"{label} writes outside out (shape {shape}) when called as "
-                                  f"{signature.split('(')[0]}({_describe(args)}, out): IndexError: {e}") from None
+            raise InputValueError(
+                f"{label} writes outside out (shape {shape}) when called as "
+                f"{signature.split('(')[0]}({_describe(args)}, out): IndexError: {e}"
+            ) from None
         except Exception as e:  # noqa: BLE001 - the user's exception, reported in one line
             err = e
             out.fill(np.nan)
@@ -83,21 +87,29 @@ def _check(fn, label, args, signature, returning_hint, require_finite):
         first = str(err).strip().splitlines()[0] if str(err).strip() else ""
         if type(err).__name__ in ("TypingError", "UnsupportedError", "LoweringError"):
             raise InputTypeError(f"{label} does not compile with Numba (nopython mode): {first}") from None
-        raise InputValueError(f"{label} raised {type(err).__name__}: {first} when called as "
-                              f"{signature.split('(')[0]}({_describe(args)}, out)") from None
+        raise InputValueError(
+            f"{label} raised {type(err).__name__}: {first} when called as "
+            f"{signature.split('(')[0]}({_describe(args)}, out)"
+        ) from None
     if ret is not None and np.all(np.isnan(out)):
         try:
             rshape = np.shape(ret)
         except Exception:  # noqa: BLE001
             rshape = "?"
-        raise InputTypeError(f"{label} returns a value (shape {rshape}) and leaves out unwritten: ftsc expects "
-                             f"{signature}, writing into out; {returning_hint}")
+        raise InputTypeError(
+            f"{label} returns a value (shape {rshape}) and leaves out unwritten: ftsc expects "
+            f"{signature}, writing into out; {returning_hint}"
+        )
     if np.any(np.isnan(out)):
         missing = np.argwhere(np.isnan(out))
         idx = ", ".join(str(tuple(int(v) for v in m)) if m.size > 1 else str(int(m[0])) for m in missing[:4])
-        raise InputValueError(f"{label} leaves out{list(shape)} entries {idx}{' ...' if len(missing) > 4 else ''} "
-                              f"unwritten or NaN (out has shape {shape})")
+        raise InputValueError(
+            f"{label} leaves out{list(shape)} entries {idx}{' ...' if len(missing) > 4 else ''} "
+            f"unwritten or NaN (out has shape {shape})"
+        )
     if require_finite and not np.all(np.isfinite(out)):
-        raise InputValueError(f"{label} gives non-finite values {np.array2string(out, precision=4, threshold=8)} "
-                              f"when called as {signature.split('(')[0]}({_describe(args)}, out)")
+        raise InputValueError(
+            f"{label} gives non-finite values {np.array2string(out, precision=4, threshold=8)} "
+            f"when called as {signature.split('(')[0]}({_describe(args)}, out)"
+        )
     return out

@@ -79,8 +79,9 @@ def _float_array(name: str, value, what: str = "a real number") -> np.ndarray:
         raise InputTypeError(f"{name} must be {what}, got {short(value)}") from None
     if np.iscomplexobj(raw) or (raw.dtype == object and any(isinstance(v, complex) for v in raw.flat)):
         raise InputTypeError(f"{name} must be {what}, got a complex value {short(value)}")
-    if raw.dtype == bool or (raw.dtype == object and any(isinstance(v, (bool, np.bool_, str, bytes))
-                                                         for v in raw.flat)):
+    if raw.dtype == bool or (
+        raw.dtype == object and any(isinstance(v, (bool, np.bool_, str, bytes)) for v in raw.flat)
+    ):
         raise InputTypeError(f"{name} must be {what}, got {short(value)}")
     try:
         arr = np.asarray(value, dtype=float)
@@ -242,8 +243,10 @@ def check_memory(nbytes: float, what: str, hint: str) -> None:
     """Refuse, before allocating, an output of more than :func:`memory_limit` bytes."""
     limit = memory_limit()
     if nbytes > limit:
-        raise InputValueError(f"{what} would need {_human_bytes(nbytes)}, more than {_human_bytes(limit)} "
-                              f"(half of this machine's memory); {hint}")
+        raise InputValueError(
+            f"{what} would need {_human_bytes(nbytes)}, more than {_human_bytes(limit)} "
+            f"(half of this machine's memory); {hint}"
+        )
 
 
 def _human_bytes(b: float) -> str:

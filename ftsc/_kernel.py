@@ -38,8 +38,8 @@ import numpy as np
 from numba.core import event as _event
 
 from ._jit import is_compiled, njit, njit_leaf
-from .observer import _observer_component, _observer_implicit_component
 from ._simd import LANES, simd_blocks
+from .observer import _observer_component, _observer_implicit_component
 
 __all__ = ["Kernel", "Status", "METHODS", "is_compiled"]
 
@@ -48,18 +48,25 @@ class Status(enum.StrEnum):
     """Outcome of a trajectory (a ``str``: JSON keeps the plain string)."""
 
     SUCCESS = "success"
-    DIVERGED = "diverged"              #: non-finite state or control
-    SINGULAR_G0 = "singular_G0"        #: G0 numerically singular, (7) needs it invertible
-    NONFINITE_G0 = "nonfinite_G0"      #: G0 has a non-finite entry
-    PLANT_ERROR = "plant_error"        #: a plant function raised
+    DIVERGED = "diverged"  #: non-finite state or control
+    SINGULAR_G0 = "singular_G0"  #: G0 numerically singular, (7) needs it invertible
+    NONFINITE_G0 = "nonfinite_G0"  #: G0 has a non-finite entry
+    PLANT_ERROR = "plant_error"  #: a plant function raised
     CONTROLLER_ERROR = "controller_error"  #: the control law raised
-    INTERRUPTED = "interrupted"        #: stopped by Ctrl-C (SIGINT)
+    INTERRUPTED = "interrupted"  #: stopped by Ctrl-C (SIGINT)
 
 
 # integer status codes of the compiled loop, in the order of _STATUS_OF
 ST_SUCCESS, ST_DIVERGED, ST_SINGULAR, ST_NONFINITE_G0, ST_PLANT, ST_LAW, ST_INTERRUPTED = range(7)
-_STATUS_OF = (Status.SUCCESS, Status.DIVERGED, Status.SINGULAR_G0, Status.NONFINITE_G0,
-              Status.PLANT_ERROR, Status.CONTROLLER_ERROR, Status.INTERRUPTED)
+_STATUS_OF = (
+    Status.SUCCESS,
+    Status.DIVERGED,
+    Status.SINGULAR_G0,
+    Status.NONFINITE_G0,
+    Status.PLANT_ERROR,
+    Status.CONTROLLER_ERROR,
+    Status.INTERRUPTED,
+)
 # which function failed (W_*), for the message
 W_NONE, W_F0, W_G0, W_DIST, W_LAW = range(5)
 _WHERE = {W_F0: "f0", W_G0: "G0", W_DIST: "disturbance", W_LAW: "the control law"}
@@ -69,8 +76,22 @@ METHOD_RK4 = 1
 METHODS = {"euler": METHOD_EULER, "rk4": METHOD_RK4}
 
 # layout of the integer options ``ip`` and float options ``fp`` of the loop
-(IP_USE_OBS, IP_G0_CONST, IP_METHOD, IP_NSTEPS, IP_K1, IP_F0, IP_G0, IP_DIST, IP_LAW, IP_SUBSTEPS,
- IP_OBS_IMPLICIT, IP_K_TV2, IP_K_SS, IP_ONLINE) = range(14)
+(
+    IP_USE_OBS,
+    IP_G0_CONST,
+    IP_METHOD,
+    IP_NSTEPS,
+    IP_K1,
+    IP_F0,
+    IP_G0,
+    IP_DIST,
+    IP_LAW,
+    IP_SUBSTEPS,
+    IP_OBS_IMPLICIT,
+    IP_K_TV2,
+    IP_K_SS,
+    IP_ONLINE,
+) = range(14)
 IP_LEN = 14
 FP_DT, FP_OBS_TOL = range(2)
 FP_LEN = 2
@@ -207,8 +228,9 @@ def _observer_implicit_step(Y, kn, dt, og):
     """The implicit observer's update over one period from the measurement x2 = Y[1] (called, not inlined:
     compiled once for every plant)."""
     for i in range(Y.shape[1]):
-        Y[2, i], Y[3, i] = _observer_implicit_component(Y[2, i], Y[3, i], Y[1, i], kn[i], dt,
-                                                        og[0], og[1], og[2], og[3])
+        Y[2, i], Y[3, i] = _observer_implicit_component(
+            Y[2, i], Y[3, i], Y[1, i], kn[i], dt, og[0], og[1], og[2], og[3]
+        )
 
 
 @njit_leaf(inline="always")
@@ -247,8 +269,39 @@ def _save(j, t, Y, u, d, energy, length, T_out, Y_out, U_out, D_out, E_out, L_ou
 F0 = G0F = DIST = LAW = LOOP = PERIOD = None
 
 
-def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_above, up, lw,
-                 save_k, T_out, Y_out, U_out, D_out, E_out, L_out, fv, LU, d, v, u, K, Yt, kn):
+def _loop_source(
+    f0p,
+    g0p,
+    dp,
+    cp,
+    og,
+    ip,
+    fp,
+    tol,
+    Y,
+    G,
+    ginv,
+    ic,
+    fc,
+    last_above,
+    up,
+    lw,
+    save_k,
+    T_out,
+    Y_out,
+    U_out,
+    D_out,
+    E_out,
+    L_out,
+    fv,
+    LU,
+    d,
+    v,
+    u,
+    K,
+    Yt,
+    kn,
+):
     """Advance one trajectory from step ``ic[IC_K]`` up to step ``ip[IP_K1]`` (exclusive).
 
     Sampled data: at step k (t_k = k dt, dt the control period) the plant
@@ -289,8 +342,6 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
     x1 = Y[0]
     x2 = Y[1]
     z1 = Y[3]
-    yt1 = Yt[0]
-    yt2 = Yt[1]
     gdiag = ic[IC_GDIAG] != 0
     energy = fc[FC_ENERGY]
     length = fc[FC_LENGTH]
@@ -301,7 +352,7 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
     nsave = save_k.shape[0]
     status = ST_SUCCESS
     where = W_NONE
-    stage = 0   # how far the sampling of step k got (for the failure sample)
+    stage = 0  # how far the sampling of step k got (for the failure sample)
     k = ic[IC_K]
     while k < k1:
         t = k * dt
@@ -370,7 +421,7 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
             ee += e * e
         if ee > obs_tol * obs_tol:
             last_above[n] = k
-        if online:   # chattering index and steady-state accuracy, when the samples will not be kept
+        if online:  # chattering index and steady-state accuracy, when the samples will not be kept
             if k > 0:
                 du = 0.0
                 for i in range(n):
@@ -398,7 +449,7 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
         for i in range(n):
             uu += u[i] * u[i]
         energy += uu * dt
-        if obs_implicit:   # the known part f0 + G0 u at t_k, for the observer's update at t_k + dt
+        if obs_implicit:  # the known part f0 + G0 u at t_k, for the observer's update at t_k + dt
             for i in range(n):
                 acc = fv[i]
                 for jj in range(n):
@@ -406,7 +457,7 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
                 kn[i] = acc
         # ---- integrate plant (and an explicit observer) over [t, t + dt] with u held
         stage = 6
-        if nstages == 1 and msub == 1:   # the default, one Euler step: written out here, the hot path
+        if nstages == 1 and msub == 1:  # the default, one Euler step: written out here, the hot path
             vv = 0.0
             for i in range(n):
                 vv += x2[i] * x2[i]
@@ -416,8 +467,9 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
                 for i in range(n):
                     Y[r, i] += dt * K[0, r, i]
         else:
-            where, dlen = PERIOD(cf0, cg0, cdist, f0p, g0p, dp, g0_const, nstages, msub, t, hs, Y, Yt, fv, G, d,
-                                 u, og, K, obs_on)
+            where, dlen = PERIOD(
+                cf0, cg0, cdist, f0p, g0p, dp, g0_const, nstages, msub, t, hs, Y, Yt, fv, G, d, u, og, K, obs_on
+            )
             length += dlen
             failed = where != W_NONE
         if failed:
@@ -453,8 +505,7 @@ def _loop_source(f0p, g0p, dp, cp, og, ip, fp, tol, Y, G, ginv, ic, fc, last_abo
     fc[FC_XMAX] = xmax
 
 
-def _period_source(cf0, cg0, cdist, f0p, g0p, dp, g0_const, nstages, msub, t, hs, Y, Yt, fv, G, d, u, og, K,
-                   obs_on):
+def _period_source(cf0, cg0, cdist, f0p, g0p, dp, g0_const, nstages, msub, t, hs, Y, Yt, fv, G, d, u, og, K, obs_on):
     """Integrate plant (and an explicit observer) over one control period in ``msub`` Euler or RK4 substeps.
 
     u is held; f0, G0 (unless constant) and Delta are sampled again at every
@@ -478,7 +529,7 @@ def _period_source(cf0, cg0, cdist, f0p, g0p, dp, g0_const, nstages, msub, t, hs
             for r in range(4):
                 for i in range(n):
                     Yt[r, i] = Y[r, i] if s == 0 else Y[r, i] + h * K[s - 1, r, i]
-            if q > 0 or s > 0:     # (at q = s = 0, fv, G, d hold the samples at t already)
+            if q > 0 or s > 0:  # (at q = s = 0, fv, G, d hold the samples at t already)
                 try:
                     F0(cf0, yt1, yt2, tq + h, f0p, fv)
                 except Exception:  # noqa: BLE001 - reported by the driver with the user's message
@@ -506,8 +557,9 @@ def _period_source(cf0, cg0, cdist, f0p, g0p, dp, g0_const, nstages, msub, t, hs
     return W_NONE, length
 
 
-def _many_source(f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, UP, LW, slot,
-                 save_k, Tk, Yk, Uk, Dk, Ek, Lk, b0, b1):
+def _many_source(
+    f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, UP, LW, slot, save_k, Tk, Yk, Uk, Dk, Ek, Lk, b0, b1
+):
     """Advance trajectories b0 .. b1-1 by one segment (compiled ``nogil``: threads run blocks in parallel).
 
     ``slot[b] >= 0`` keeps trajectory b's samples in row ``slot[b]`` of the save
@@ -535,11 +587,73 @@ def _many_source(f0p, g0p, DP, CP, og, ip, fp, tol, Y, G, ginv, IC, FC, LAST, UP
         cp = CP[b] if CP.shape[0] > 1 else CP[0]
         m = slot[b]
         if m >= 0:
-            LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b], UP[b], LW[b],
-                 save_k, Tk[m], Yk[m], Uk[m], Dk[m], Ek[m], Lk[m], fv, LU, d, v, u, K, Yt, kn)
+            LOOP(
+                f0p,
+                g0p,
+                dp,
+                cp,
+                og,
+                ip,
+                fp,
+                tol,
+                Y[b],
+                G[b],
+                ginv[b],
+                IC[b],
+                FC[b],
+                LAST[b],
+                UP[b],
+                LW[b],
+                save_k,
+                Tk[m],
+                Yk[m],
+                Uk[m],
+                Dk[m],
+                Ek[m],
+                Lk[m],
+                fv,
+                LU,
+                d,
+                v,
+                u,
+                K,
+                Yt,
+                kn,
+            )
         else:
-            LOOP(f0p, g0p, dp, cp, og, ip, fp, tol, Y[b], G[b], ginv[b], IC[b], FC[b], LAST[b], UP[b], LW[b],
-                 no_k, e0, e3, e1, e1, e0, e0, fv, LU, d, v, u, K, Yt, kn)
+            LOOP(
+                f0p,
+                g0p,
+                dp,
+                cp,
+                og,
+                ip,
+                fp,
+                tol,
+                Y[b],
+                G[b],
+                ginv[b],
+                IC[b],
+                FC[b],
+                LAST[b],
+                UP[b],
+                LW[b],
+                no_k,
+                e0,
+                e3,
+                e1,
+                e1,
+                e0,
+                e0,
+                fv,
+                LU,
+                d,
+                v,
+                u,
+                K,
+                Yt,
+                kn,
+            )
 
 
 def _clone(fn, tag=None, **bind):
@@ -573,13 +687,13 @@ from .controllers import (  # noqa: E402
 )
 from .plants import (  # noqa: E402
     BUILTIN_DIST,
-    disturbance_takes_state,
     BUILTIN_F0,
     BUILTIN_G0,
     _const_G0,
     _diag_f0,
     _linear_f0,
     _sinusoid,
+    disturbance_takes_state,
 )
 
 
@@ -723,7 +837,7 @@ class _Variant:
     """One binding of the loop template: the dispatcher that advances a block of trajectories."""
 
     def __init__(self, kind, many, label, cache_note=None, title=None):
-        self.kind = kind            # "builtin", "compiled", "python" or "vector"
+        self.kind = kind  # "builtin", "compiled", "python" or "vector"
         self.many = many
         self.label = label
         self.cache_note = cache_note  # why this binding is not cached, if it is not
@@ -733,8 +847,12 @@ class _Variant:
 
 _VARIANTS: dict = {}
 _BUILTIN = _Variant("builtin", many_builtin, "the built-in plants and laws")
-_VECTOR = _Variant("vector", simd_blocks, "the built-in plants and laws",
-                   title="the vectorized batch kernel for the built-in plants and laws")
+_VECTOR = _Variant(
+    "vector",
+    simd_blocks,
+    "the built-in plants and laws",
+    title="the vectorized batch kernel for the built-in plants and laws",
+)
 
 
 def _variant_for(fns, label) -> _Variant:
@@ -747,7 +865,7 @@ def _variant_for(fns, label) -> _Variant:
         return var
     compiled = all(fn in table or is_compiled(fn) for fn, (_, table, _, _) in zip(fns, _SLOTS))
     bind = {}
-    ids = []
+    ids: list[str | None] = []
     for fn, (name, table, builtin, adapter) in zip(fns, _SLOTS):
         if fn in table:
             bind[name] = builtin
@@ -763,8 +881,14 @@ def _variant_for(fns, label) -> _Variant:
         var = _Variant("python", _clone(_many_source, LOOP=_clone(_loop_source, **bind)), label)
     else:
         cache = all(i is not None for i in ids)
-        note = None if cache else ("a bound function has no source file or a closure over values that "
-                                   "cannot be hashed, so it cannot be cached")
+        note = (
+            None
+            if cache
+            else (
+                "a bound function has no source file or a closure over values that "
+                "cannot be hashed, so it cannot be cached"
+            )
+        )
         tag = hashlib.sha256("|".join(i or "" for i in ids).encode()).hexdigest()[:16] if cache else None
         jit = dict(cache=cache, error_model="numpy")  # user functions may allocate: NRT stays on
         bind["PERIOD"] = numba.njit(**jit)(_clone(_period_source, tag, **bind))
@@ -776,8 +900,10 @@ def _variant_for(fns, label) -> _Variant:
 
 def _label(plant, controller) -> str:
     """What a variant serves, for the compile notice (a built-in slot serves every built-in)."""
-    user_plant = any(_canonical(f) not in t for f, t in ((plant.f0, BUILTIN_F0), (plant.G0, BUILTIN_G0),
-                                                         (plant.disturbance, BUILTIN_DIST)))
+    user_plant = any(
+        _canonical(f) not in t
+        for f, t in ((plant.f0, BUILTIN_F0), (plant.G0, BUILTIN_G0), (plant.disturbance, BUILTIN_DIST))
+    )
     plant_txt = f"plant {plant.name!r}" if user_plant else "the built-in plants"
     user_law = _canonical(controller.law) not in BUILTIN_LAWS
     law_txt = f"controller {controller.name!r}" if user_law else "the built-in controllers"
@@ -832,10 +958,19 @@ class Kernel:
         Where the one-line compile notice goes (default ``sys.stderr``).
     """
 
-    segment_seconds = 0.25   # wall time per segment: Ctrl-C is answered within about this
+    segment_seconds = 0.25  # wall time per segment: Ctrl-C is answered within about this
 
-    def __init__(self, plant, controller, observer_gains, method="euler", notify=sys.stderr, *,
-                 discretization="explicit", substeps=1):
+    def __init__(
+        self,
+        plant,
+        controller,
+        observer_gains,
+        method="euler",
+        notify=sys.stderr,
+        *,
+        discretization="explicit",
+        substeps=1,
+    ):
         self.plant = plant
         self.controller = controller
         fns = tuple(_canonical(f) for f in (plant.f0, plant.G0, plant.disturbance, controller.law))
@@ -845,13 +980,15 @@ class Kernel:
         if self.implicit:
             if self.codes[3] < 0:
                 from ._checks import InputValueError
-                raise InputValueError(f"discretization='implicit' is built in for the paper's controllers; the "
-                                      f"law of controller {controller.name!r} is your own and runs as written "
-                                      "(use discretization='explicit')")
+
+                raise InputValueError(
+                    f"discretization='implicit' is built in for the paper's controllers; the "
+                    f"law of controller {controller.name!r} is your own and runs as written "
+                    "(use discretization='explicit')"
+                )
             self.codes[3] = IMPLICIT_CODE[self.codes[3]]
         self.use_obs = observer_gains is not None
-        self.og = (np.ascontiguousarray(observer_gains, float) if self.use_obs
-                   else np.array([0.0, 0.0, 0.0, 2.0]))
+        self.og = np.ascontiguousarray(observer_gains, float) if self.use_obs else np.array([0.0, 0.0, 0.0, 2.0])
         self.method = METHODS[method]
         self.substeps = int(substeps)
         self.notify = notify
@@ -868,11 +1005,11 @@ class Kernel:
         ip[IP_G0_CONST] = bool(self.plant.G0_constant)
         ip[IP_METHOD] = self.method
         ip[IP_NSTEPS] = nsteps
-        ip[IP_F0:IP_LAW + 1] = self.codes
+        ip[IP_F0 : IP_LAW + 1] = self.codes
         ip[IP_SUBSTEPS] = self.substeps
         ip[IP_OBS_IMPLICIT] = self.implicit
-        ip[IP_K_TV2] = nsteps // 2                    # chattering index over the second half
-        ip[IP_K_SS] = int(math.ceil(0.9 * nsteps))    # steady-state accuracy over the last 10 %
+        ip[IP_K_TV2] = nsteps // 2  # chattering index over the second half
+        ip[IP_K_SS] = int(math.ceil(0.9 * nsteps))  # steady-state accuracy over the last 10 %
         ip[IP_ONLINE] = bool(online)
         fp = np.zeros(FP_LEN)
         fp[FP_DT] = dt
@@ -883,8 +1020,15 @@ class Kernel:
         """The law's constants as the loop needs them: the implicit laws read h, log(h a), log(h b) after them."""
         CP = np.ascontiguousarray(np.atleast_2d(CP), float)
         if self.implicit and self.codes[3] != IMPLICIT_CODE[2]:
-            extra = np.column_stack([np.full(CP.shape[0], dt), np.log(dt * CP[:, 0]), np.log(dt * CP[:, 1]),
-                                     np.log(dt * CP[:, 7]), np.log(dt * CP[:, 8])])
+            extra = np.column_stack(
+                [
+                    np.full(CP.shape[0], dt),
+                    np.log(dt * CP[:, 0]),
+                    np.log(dt * CP[:, 1]),
+                    np.log(dt * CP[:, 7]),
+                    np.log(dt * CP[:, 8]),
+                ]
+            )
             CP = np.ascontiguousarray(np.concatenate([CP, extra], axis=1))
         return CP
 
@@ -892,9 +1036,15 @@ class Kernel:
     def _state(Y0):
         B, _, n = Y0.shape
         return types.SimpleNamespace(
-            Y=np.ascontiguousarray(Y0, float).copy(), G=np.zeros((B, n, n)), ginv=np.zeros((B, n)),
-            IC=np.zeros((B, IC_LEN), np.int64), FC=np.zeros((B, FC_LEN)), LAST=np.full((B, n + 1), -1, np.int64),
-            UP=np.zeros((B, n)), LW=np.full((B, LW_PER * n), np.nan))
+            Y=np.ascontiguousarray(Y0, float).copy(),
+            G=np.zeros((B, n, n)),
+            ginv=np.zeros((B, n)),
+            IC=np.zeros((B, IC_LEN), np.int64),
+            FC=np.zeros((B, FC_LEN)),
+            LAST=np.full((B, n + 1), -1, np.int64),
+            UP=np.zeros((B, n)),
+            LW=np.full((B, LW_PER * n), np.nan),
+        )
 
     # ------------------------------------------------------------ running
     def _segments(self, total, seg, nblocks, threads, block, set_k1, alive, notice, snapshot=None) -> bool:
@@ -908,6 +1058,7 @@ class Kernel:
         pool = None
         if threads > 1:
             from concurrent.futures import ThreadPoolExecutor
+
             pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="ftsc")
         k_done = 0
         try:
@@ -969,11 +1120,35 @@ class Kernel:
         nblocks = 1 if threads == 1 else min(B, 4 * threads)
         edges = np.linspace(0, B, nblocks + 1).astype(int)
         CP = self._constants(CP, dt)
-        args = (plant.f0_params, plant.G0_params, DP, CP, self.og, ip, fp, tolv, st.Y, st.G, st.ginv,
-                st.IC, st.FC, st.LAST, st.UP, st.LW, slot, save_k, out.T, out.Y, out.U, out.D, out.E, out.L)
+        args = (
+            plant.f0_params,
+            plant.G0_params,
+            DP,
+            CP,
+            self.og,
+            ip,
+            fp,
+            tolv,
+            st.Y,
+            st.G,
+            st.ginv,
+            st.IC,
+            st.FC,
+            st.LAST,
+            st.UP,
+            st.LW,
+            slot,
+            save_k,
+            out.T,
+            out.Y,
+            out.U,
+            out.D,
+            out.E,
+            out.L,
+        )
 
         def block(i):
-            if python:   # the interpreted loop's own overflow on a diverging run is reported as `diverged`
+            if python:  # the interpreted loop's own overflow on a diverging run is reported as `diverged`
                 with np.errstate(over="ignore", invalid="ignore"):
                     many(*args, edges[i], edges[i + 1])
             else:
@@ -982,17 +1157,26 @@ class Kernel:
         def set_k1(k1):
             ip[IP_K1] = k1
 
-        def snapshot():   # an interpreted segment may stop mid-step: undo it on Ctrl-C
+        def snapshot():  # an interpreted segment may stop mid-step: undo it on Ctrl-C
             saved = (st.Y.copy(), st.IC.copy(), st.FC.copy(), st.LAST.copy(), st.UP.copy(), st.LW.copy())
 
             def restore():
                 st.Y[...], st.IC[...], st.FC[...], st.LAST[...], st.UP[...], st.LW[...] = saved
+
             return restore
 
         total = nsteps + 1
-        interrupted = self._segments(total, 16 if python else min(total, 4096 // B + 64), nblocks, threads, block,
-                                     set_k1, lambda: np.any(st.IC[:, IC_STATUS] == ST_SUCCESS),
-                                     _CompileNotice(self.variant, self.notify), snapshot if python else None)
+        interrupted = self._segments(
+            total,
+            16 if python else min(total, 4096 // B + 64),
+            nblocks,
+            threads,
+            block,
+            set_k1,
+            lambda: np.any(st.IC[:, IC_STATUS] == ST_SUCCESS),
+            _CompileNotice(self.variant, self.notify),
+            snapshot if python else None,
+        )
         if interrupted:
             live = st.IC[:, IC_STATUS] == ST_SUCCESS
             unfinished = live & (st.IC[:, IC_K] < total)
@@ -1014,8 +1198,11 @@ class Kernel:
             return "G0 is not declared constant"
         G = p.eval_G0(np.zeros(p.n), np.zeros(p.n))
         d = np.diag(G)
-        if (np.count_nonzero(G - np.diag(d)) or not np.all(np.isfinite(G))
-                or not np.all(np.abs(d) > _SINGULAR_RTOL * np.max(np.abs(d)))):
+        if (
+            np.count_nonzero(G - np.diag(d))
+            or not np.all(np.isfinite(G))
+            or not np.all(np.abs(d) > _SINGULAR_RTOL * np.max(np.abs(d)))
+        ):
             return "G0 is not a finite, invertible diagonal matrix"
         return None
 
@@ -1025,7 +1212,7 @@ class Kernel:
         nb = -(-B // LANES)
         pad = nb * LANES - B
 
-        def lanes(a):      # (B, ...) -> (nb, ..., LANES), the padding lanes copies of trajectory 0
+        def lanes(a):  # (B, ...) -> (nb, ..., LANES), the padding lanes copies of trajectory 0
             a = np.concatenate([a, np.repeat(a[:1], pad, axis=0)]) if pad else a
             a = a.reshape((nb, LANES) + a.shape[1:])
             return np.ascontiguousarray(np.moveaxis(a, 1, -1))
@@ -1048,8 +1235,28 @@ class Kernel:
         nblocks = 1 if threads == 1 else min(nb, 4 * threads)
         edges = np.linspace(0, nb, nblocks + 1).astype(int)
         goal = [0]
-        args = (ip, fp, self.plant.f0_params, self.codes[0], self.codes[3], dshared, DP[0], DPs, CPs, self.og,
-                gdiag, ginv, np.ascontiguousarray(tol, float), S, ST, KF, LAST, ACC, UP, KB)
+        args = (
+            ip,
+            fp,
+            self.plant.f0_params,
+            self.codes[0],
+            self.codes[3],
+            dshared,
+            DP[0],
+            DPs,
+            CPs,
+            self.og,
+            gdiag,
+            ginv,
+            np.ascontiguousarray(tol, float),
+            S,
+            ST,
+            KF,
+            LAST,
+            ACC,
+            UP,
+            KB,
+        )
 
         def block(i):
             simd_blocks(*args, goal[0], edges[i], edges[i + 1])
@@ -1058,10 +1265,18 @@ class Kernel:
             goal[0] = k1
 
         total = nsteps + 1
-        interrupted = self._segments(total, min(total, 4096 // B + 64), nblocks, threads, block, set_k1,
-                                     lambda: np.any(ST == ST_SUCCESS), _CompileNotice(_VECTOR, self.notify))
+        interrupted = self._segments(
+            total,
+            min(total, 4096 // B + 64),
+            nblocks,
+            threads,
+            block,
+            set_k1,
+            lambda: np.any(ST == ST_SUCCESS),
+            _CompileNotice(_VECTOR, self.notify),
+        )
 
-        def back(a):       # (nb, ..., LANES) -> (B, ...)
+        def back(a):  # (nb, ..., LANES) -> (B, ...)
             a = np.moveaxis(a, -1, 1)
             return np.ascontiguousarray(a.reshape((nb * LANES,) + a.shape[2:])[:B])
 
@@ -1080,8 +1295,14 @@ class Kernel:
         acc = back(ACC)
         st.FC[:, FC_ENERGY], st.FC[:, FC_LENGTH], st.FC[:, FC_TV], st.FC[:, FC_TV2], st.FC[:, FC_XMAX] = acc.T
         st.LAST[...] = back(LAST)
-        empty = types.SimpleNamespace(T=np.empty((0, 1)), Y=np.empty((0, 1, 4, n)), U=np.empty((0, 1, n)),
-                                      D=np.empty((0, 1, n)), E=np.empty((0, 1)), L=np.empty((0, 1)))
+        empty = types.SimpleNamespace(
+            T=np.empty((0, 1)),
+            Y=np.empty((0, 1, 4, n)),
+            U=np.empty((0, 1, n)),
+            D=np.empty((0, 1, n)),
+            E=np.empty((0, 1)),
+            L=np.empty((0, 1)),
+        )
         return self._finish(st, empty, interrupted)
 
     def run(self, y0, *, dt, nsteps, save_k, tol, obs_tol, dp=None, cp=None, online=False):
@@ -1090,15 +1311,46 @@ class Kernel:
         dp = self.plant.disturbance_params if dp is None else dp
         cp = self.controller.cp if cp is None else cp
         cap = save_k.shape[0] + 1
-        out = types.SimpleNamespace(T=np.empty((1, cap)), Y=np.empty((1, cap, 4, n)), U=np.empty((1, cap, n)),
-                                    D=np.empty((1, cap, n)), E=np.empty((1, cap)), L=np.empty((1, cap)))
-        raw = self._go(y0[None], np.ascontiguousarray(np.atleast_2d(dp), float),
-                       np.ascontiguousarray(np.atleast_2d(cp), float), dt, nsteps, tol, obs_tol,
-                       np.zeros(1, np.int64), save_k, out, 1, online)
+        out = types.SimpleNamespace(
+            T=np.empty((1, cap)),
+            Y=np.empty((1, cap, 4, n)),
+            U=np.empty((1, cap, n)),
+            D=np.empty((1, cap, n)),
+            E=np.empty((1, cap)),
+            L=np.empty((1, cap)),
+        )
+        raw = self._go(
+            y0[None],
+            np.ascontiguousarray(np.atleast_2d(dp), float),
+            np.ascontiguousarray(np.atleast_2d(cp), float),
+            dt,
+            nsteps,
+            tol,
+            obs_tol,
+            np.zeros(1, np.int64),
+            save_k,
+            out,
+            1,
+            online,
+        )
         return raw
 
-    def run_batch(self, Y0, *, dt, nsteps, tol, obs_tol, DP=None, CP=None, keep=(), save_k=None, threads=None,
-                  online=False, vectorized=None):
+    def run_batch(
+        self,
+        Y0,
+        *,
+        dt,
+        nsteps,
+        tol,
+        obs_tol,
+        DP=None,
+        CP=None,
+        keep=(),
+        save_k=None,
+        threads=None,
+        online=False,
+        vectorized=None,
+    ):
         """Simulate B trajectories from ``Y0`` (B, 4, n) on ``threads`` threads; returns raw outputs.
 
         ``vectorized``: None runs the vectorized kernel (ftsc._simd) whenever it can
@@ -1114,6 +1366,7 @@ class Kernel:
         reason = self.vector_reason()
         if vectorized and reason:
             from ._checks import InputValueError
+
             raise InputValueError(f"vectorized=True, but the vectorized batch kernel cannot run this loop: {reason}")
         save_k = np.empty(0, np.int64) if save_k is None else save_k
         keep = [int(k) for k in keep]
@@ -1127,15 +1380,26 @@ class Kernel:
             return raw
         rest = np.setdiff1d(np.arange(B), keep)
         rows = lambda A, idx: A if A.shape[0] == 1 else np.ascontiguousarray(A[idx])  # noqa: E731
-        sc = self._scalar_batch(Y0[keep], rows(DP, keep), rows(CP, keep), dt, nsteps, tol, obs_tol,
-                                list(range(len(keep))), save_k, threads, online)
+        sc = self._scalar_batch(
+            Y0[keep],
+            rows(DP, keep),
+            rows(CP, keep),
+            dt,
+            nsteps,
+            tol,
+            obs_tol,
+            list(range(len(keep))),
+            save_k,
+            threads,
+            online,
+        )
         if rest.size == 0:
             sc.kernel = "scalar"
             return sc
-        ve = self._go_vector(np.ascontiguousarray(Y0[rest]), rows(DP, rest), rows(CP, rest), dt, nsteps, tol,
-                             obs_tol, threads, online)
-        merged = types.SimpleNamespace(out=sc.out, interrupted=sc.interrupted or ve.interrupted,
-                                       kernel="vector+scalar")
+        ve = self._go_vector(
+            np.ascontiguousarray(Y0[rest]), rows(DP, rest), rows(CP, rest), dt, nsteps, tol, obs_tol, threads, online
+        )
+        merged = types.SimpleNamespace(out=sc.out, interrupted=sc.interrupted or ve.interrupted, kernel="vector+scalar")
         for name in ("status", "kfail", "where", "saved", "energy", "length", "tv", "tv2", "xmax", "last_above", "Y"):
             a, b = getattr(sc, name), getattr(ve, name)
             m = np.empty((B,) + a.shape[1:], a.dtype)
@@ -1150,18 +1414,33 @@ class Kernel:
         for m, k in enumerate(keep):
             slot[k] = m
         nk, cap = len(keep), save_k.shape[0] + 1
-        out = types.SimpleNamespace(T=np.full((nk, cap), np.nan), Y=np.full((nk, cap, 4, n), np.nan),
-                                    U=np.full((nk, cap, n), np.nan), D=np.full((nk, cap, n), np.nan),
-                                    E=np.full((nk, cap), np.nan), L=np.full((nk, cap), np.nan))
+        out = types.SimpleNamespace(
+            T=np.full((nk, cap), np.nan),
+            Y=np.full((nk, cap, 4, n), np.nan),
+            U=np.full((nk, cap, n), np.nan),
+            D=np.full((nk, cap, n), np.nan),
+            E=np.full((nk, cap), np.nan),
+            L=np.full((nk, cap), np.nan),
+        )
         return self._go(Y0, DP, CP, dt, nsteps, tol, obs_tol, slot, save_k, out, threads, online)
 
     @staticmethod
     def _finish(st, out, interrupted):
         return types.SimpleNamespace(
-            status=st.IC[:, IC_STATUS].copy(), kfail=st.IC[:, IC_KFAIL].copy(), where=st.IC[:, IC_WHERE].copy(),
-            saved=st.IC[:, IC_SAVED].copy(), energy=st.FC[:, FC_ENERGY].copy(), length=st.FC[:, FC_LENGTH].copy(),
-            tv=st.FC[:, FC_TV].copy(), tv2=st.FC[:, FC_TV2].copy(), xmax=np.sqrt(st.FC[:, FC_XMAX]),
-            last_above=st.LAST, Y=st.Y, out=out, interrupted=interrupted)
+            status=st.IC[:, IC_STATUS].copy(),
+            kfail=st.IC[:, IC_KFAIL].copy(),
+            where=st.IC[:, IC_WHERE].copy(),
+            saved=st.IC[:, IC_SAVED].copy(),
+            energy=st.FC[:, FC_ENERGY].copy(),
+            length=st.FC[:, FC_LENGTH].copy(),
+            tv=st.FC[:, FC_TV].copy(),
+            tv2=st.FC[:, FC_TV2].copy(),
+            xmax=np.sqrt(st.FC[:, FC_XMAX]),
+            last_above=st.LAST,
+            Y=st.Y,
+            out=out,
+            interrupted=interrupted,
+        )
 
     # ------------------------------------------------------------ messages
     def failure_message(self, status, where, kfail, dt, y, dp=None, cp=None) -> str:
@@ -1189,10 +1468,14 @@ class Kernel:
         x1, x2 = np.array(y[0]), np.array(y[1])
         dp = p.disturbance_params if dp is None else dp
         cp = c.cp if cp is None else cp
-        calls = {W_F0: (p.f0, (x1, x2, t, p.f0_params, np.empty(n))),
-                 W_G0: (p.G0, (x1, x2, t, p.G0_params, np.empty((n, n)))),
-                 W_DIST: (p.disturbance, ((x1, x2, t, dp, np.empty(n)) if p.disturbance_takes_state
-                                          else (t, dp, np.empty(n))))}
+        calls: dict[int, tuple] = {
+            W_F0: (p.f0, (x1, x2, t, p.f0_params, np.empty(n))),
+            W_G0: (p.G0, (x1, x2, t, p.G0_params, np.empty((n, n)))),
+            W_DIST: (
+                p.disturbance,
+                ((x1, x2, t, dp, np.empty(n)) if p.disturbance_takes_state else (t, dp, np.empty(n))),
+            ),
+        }
         if where in calls:
             fn, args = calls[where]
         else:

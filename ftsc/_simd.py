@@ -62,7 +62,7 @@ def _lane_norm(X, n, out, tmp, amax):
     scaled = False
     for j in range(LANES):
         scaled |= not (amax[j] > _TINY and amax[j] < _HUGE) and amax[j] != 0.0
-    if scaled:   # rare (a state beyond 1e150 or below 1e-150): the scaled sum for every lane, kept where needed
+    if scaled:  # rare (a state beyond 1e150 or below 1e-150): the scaled sum for every lane, kept where needed
         for j in range(LANES):
             tmp[j] = 0.0
         for i in range(n):
@@ -85,7 +85,7 @@ def _pow2_lanes(r, a, b, A, Bo):
     for j in range(LANES):
         rj = r[j]
         lr = vlog(rj if rj > 0.0 else 1.0)
-        ea = vexp((a[j] - 1.0) * lr)          # computed for every lane, then selected: no branch around a call
+        ea = vexp((a[j] - 1.0) * lr)  # computed for every lane, then selected: no branch around a call
         eb = vexp((b[j] - 1.0) * lr)
         A[j] = 0.0 if rj == 0.0 else ea
         Bo[j] = 0.0 if rj == 0.0 else eb
@@ -94,20 +94,44 @@ def _pow2_lanes(r, a, b, A, Bo):
 @njit_leaf(fastmath=_FM)
 def _sync_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
     """(28) for a block: v = a2 sig_n^p2(s) + b2 sig_n^g2(s) + ds_s/dt + f0 + zhat, per lane (ftsc.controllers)."""
-    a1, b1, p1, g1, eps, l1, l2, a2, b2, p2, g2 = (CPs[0], CPs[1], CPs[2], CPs[3], CPs[4], CPs[5], CPs[6], CPs[7],
-                                                   CPs[8], CPs[9], CPs[10])
-    r, ra, rb, rho2, xx, cs, ca, cb, tmp, amax, rs, pa, pb = (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8],
-                                                              w[9], w[10], w[11], w[12])
+    a1, b1, p1, g1, eps, l1, l2, a2, b2, p2, g2 = (
+        CPs[0],
+        CPs[1],
+        CPs[2],
+        CPs[3],
+        CPs[4],
+        CPs[5],
+        CPs[6],
+        CPs[7],
+        CPs[8],
+        CPs[9],
+        CPs[10],
+    )
+    r, ra, rb, rho2, xx, cs, ca, cb, tmp, amax, rs, pa, pb = (
+        w[0],
+        w[1],
+        w[2],
+        w[3],
+        w[4],
+        w[5],
+        w[6],
+        w[7],
+        w[8],
+        w[9],
+        w[10],
+        w[11],
+        w[12],
+    )
     on = w[13]
     _lane_norm(X1, n, r, tmp, amax)
     _pow2_lanes(r, p1, g1, ra, rb)
     for j in range(LANES):
-        rho2[j] = a1[j] * ra[j] + b1[j] * rb[j]                                       # (34)
+        rho2[j] = a1[j] * ra[j] + b1[j] * rb[j]  # (34)
         on[j] = 1.0
         xx[j] = 0.0
     for i in range(n):
         for j in range(LANES):
-            on[j] = on[j] if X2[i, j] + rho2[j] * X1[i, j] == 0.0 else 0.0            # trigger s* of (32)
+            on[j] = on[j] if X2[i, j] + rho2[j] * X1[i, j] == 0.0 else 0.0  # trigger s* of (32)
             xx[j] += X1[i, j] * X2[i, j]
     huge = False
     any_on = False
@@ -116,14 +140,14 @@ def _sync_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
         any_on |= on[j] != 0.0
     for j in range(LANES):
         rj = r[j]
-        rho1 = (a1[j] * (p1[j] - 1) * ra[j] + b1[j] * (g1[j] - 1) * rb[j]) / (rj * rj)   # (33)
+        rho1 = (a1[j] * (p1[j] - 1) * ra[j] + b1[j] * (g1[j] - 1) * rb[j]) / (rj * rj)  # (33)
         r3 = rj * rj * rj
         inner = l1[j] + l2[j] * r3
         outer = rj > eps[j]
         cs[j] = rho2[j] if outer else inner
         ca[j] = rho1 * xx[j] if outer else 3.0 * l2[j] * rj * xx[j]
         cb[j] = rho2[j] if outer else inner
-    if huge:     # ||x1|| >= 1e150: r*r overflows; (x1/r)^T x2 / r instead, as the scalar law
+    if huge:  # ||x1|| >= 1e150: r*r overflows; (x1/r)^T x2 / r instead, as the scalar law
         for j in range(LANES):
             tmp[j] = 0.0
         for i in range(n):
@@ -132,7 +156,7 @@ def _sync_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
         for j in range(LANES):
             if r[j] > eps[j] and not (r[j] < 1e150):
                 ca[j] = (a1[j] * (p1[j] - 1) * ra[j] + b1[j] * (g1[j] - 1) * rb[j]) * (tmp[j] / r[j])
-    if any_on:   # on the manifold: ds_s/dt = -J(x1) of (43)
+    if any_on:  # on the manifold: ds_s/dt = -J(x1) of (43)
         for j in range(LANES):
             if on[j] != 0.0:
                 rj = r[j]
@@ -140,8 +164,7 @@ def _sync_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
                 q1 = 0.0 if rj == 0.0 else vexp(((2 * p1[j] - 1) - 1.0) * lr)
                 q2 = 0.0 if rj == 0.0 else vexp(((2 * g1[j] - 1) - 1.0) * lr)
                 q3 = 0.0 if rj == 0.0 else vexp(((p1[j] + g1[j] - 1) - 1.0) * lr)
-                cj = (a1[j] * a1[j] * p1[j] * q1 + b1[j] * b1[j] * g1[j] * q2
-                      + a1[j] * b1[j] * (p1[j] + g1[j]) * q3)
+                cj = a1[j] * a1[j] * p1[j] * q1 + b1[j] * b1[j] * g1[j] * q2 + a1[j] * b1[j] * (p1[j] + g1[j]) * q3
                 cs[j] = rho2[j]
                 ca[j] = -cj
                 cb[j] = 0.0
@@ -149,7 +172,7 @@ def _sync_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
         rs[j] = 0.0
     for i in range(n):
         for j in range(LANES):
-            si = X2[i, j] + cs[j] * X1[i, j]                                          # s = x2 + s_s (31)
+            si = X2[i, j] + cs[j] * X1[i, j]  # s = x2 + s_s (31)
             V[i, j] = si
             rs[j] += si * si
     bad = False
@@ -176,8 +199,19 @@ def _sign(x):
 @njit_leaf(fastmath=_FM)
 def _ew_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
     """(44) for a block, component by component (ftsc.controllers._ew_law and _ew_coeffs)."""
-    a1, b1, p1, g1, eps, l3, l4, a2, b2, p2, g2 = (CPs[0], CPs[1], CPs[2], CPs[3], CPs[4], CPs[5], CPs[6], CPs[7],
-                                                   CPs[8], CPs[9], CPs[10])
+    a1, b1, p1, g1, eps, l3, l4, a2, b2, p2, g2 = (
+        CPs[0],
+        CPs[1],
+        CPs[2],
+        CPs[3],
+        CPs[4],
+        CPs[5],
+        CPs[6],
+        CPs[7],
+        CPs[8],
+        CPs[9],
+        CPs[10],
+    )
     on = w[0]
     for i in range(n):
         any_on = False
@@ -199,7 +233,9 @@ def _ew_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
             w[1, j] = ds
         for j in range(LANES):
             any_on |= on[j] != 0.0
-        if any_on:   # on the manifold: ds_s/dt = -(a1^2 p1 sig^{2p1-1} + b1^2 g1 sig^{2g1-1} + a1 b1 (p1+g1) sig^{p1+g1-1})
+        if (
+            any_on
+        ):  # on the manifold: ds_s/dt = -(a1^2 p1 sig^{2p1-1} + b1^2 g1 sig^{2g1-1} + a1 b1 (p1+g1) sig^{p1+g1-1})
             for j in range(LANES):
                 if on[j] != 0.0:
                     x = X1[i, j]
@@ -210,8 +246,9 @@ def _ew_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
                     q2 = sg * vexp((2 * g1[j] - 1) * lx)
                     q3 = sg * vexp((p1[j] + g1[j] - 1) * lx)
                     V[i, j] = _sign(x) * (a1[j] * vexp(p1[j] * lx) + b1[j] * vexp(g1[j] * lx))
-                    w[1, j] = -(a1[j] * a1[j] * p1[j] * q1 + b1[j] * b1[j] * g1[j] * q2
-                                + a1[j] * b1[j] * (p1[j] + g1[j]) * q3)
+                    w[1, j] = -(
+                        a1[j] * a1[j] * p1[j] * q1 + b1[j] * b1[j] * g1[j] * q2 + a1[j] * b1[j] * (p1[j] + g1[j]) * q3
+                    )
         for j in range(LANES):
             si = X2[i, j] + V[i, j]
             asi = abs(si)
@@ -224,8 +261,35 @@ def _ew_law_lanes(n, X1, X2, ZH, FV, CPs, V, w):
 
 
 @njit_leaf(fastmath=_FM)
-def _block(ip, fp, f0p, code_f0, law, dshared, dp, DPl, CPs, og, gdiag, ginv, tol, X, st, kf, last, acc, up, k0, k1,
-           FV, D, V, U, w, dsh):
+def _block(
+    ip,
+    fp,
+    f0p,
+    code_f0,
+    law,
+    dshared,
+    dp,
+    DPl,
+    CPs,
+    og,
+    gdiag,
+    ginv,
+    tol,
+    X,
+    st,
+    kf,
+    last,
+    acc,
+    up,
+    k0,
+    k1,
+    FV,
+    D,
+    V,
+    U,
+    w,
+    dsh,
+):
     """Advance one block of LANES trajectories from step k0 to k1 (exclusive); returns the step reached."""
     n = X.shape[1]
     x1 = X[0]
@@ -269,8 +333,7 @@ def _block(ip, fp, f0p, code_f0, law, dshared, dp, DPl, CPs, og, gdiag, ginv, to
             for j in range(LANES):
                 for i in range(n):
                     a = DPl[n + i, j]
-                    D[i, j] = DPl[i, j] + (a * math.sin(DPl[2 * n + i, j] * t + DPl[3 * n + i, j]) if a != 0.0
-                                           else 0.0)
+                    D[i, j] = DPl[i, j] + (a * math.sin(DPl[2 * n + i, j] * t + DPl[3 * n + i, j]) if a != 0.0 else 0.0)
         if law == 0:
             _sync_law_lanes(n, x1, x2, z1 if use_obs else D, FV, CPs, V, w)
         else:
@@ -370,8 +433,9 @@ def _block(ip, fp, f0p, code_f0, law, dshared, dp, DPl, CPs, og, gdiag, ginv, to
 
 
 @njit(nogil=True, fastmath=_FM)
-def simd_blocks(ip, fp, f0p, code_f0, law, dshared, dp, DPs, CPs, og, gdiag, ginv, tol, S, ST, KF, LAST, ACC, UP,
-                KB, k1, b0, b1):
+def simd_blocks(
+    ip, fp, f0p, code_f0, law, dshared, dp, DPs, CPs, og, gdiag, ginv, tol, S, ST, KF, LAST, ACC, UP, KB, k1, b0, b1
+):
     """Advance blocks b0 .. b1-1 to step k1 (compiled nogil: threads run sets of blocks in parallel)."""
     n = S.shape[2]
     FV = np.empty((n, LANES))
@@ -388,5 +452,32 @@ def simd_blocks(ip, fp, f0p, code_f0, law, dshared, dp, DPs, CPs, og, gdiag, gin
             alive |= ST[b, j] == _ST_SUCCESS
         if not alive:
             continue
-        KB[b] = _block(ip, fp, f0p, code_f0, law, dshared, dp, DPs[b], CPs[b], og, gdiag, ginv, tol, S[b], ST[b],
-                       KF[b], LAST[b], ACC[b], UP[b], KB[b], k1, FV, D, V, U, w, dsh)
+        KB[b] = _block(
+            ip,
+            fp,
+            f0p,
+            code_f0,
+            law,
+            dshared,
+            dp,
+            DPs[b],
+            CPs[b],
+            og,
+            gdiag,
+            ginv,
+            tol,
+            S[b],
+            ST[b],
+            KF[b],
+            LAST[b],
+            ACC[b],
+            UP[b],
+            KB[b],
+            k1,
+            FV,
+            D,
+            V,
+            U,
+            w,
+            dsh,
+        )

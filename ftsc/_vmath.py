@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
@@ -37,16 +36,20 @@ __all__ = ["vexp", "vlog"]
 @intrinsic
 def _f2i(typingctx, x):
     """The bits of a float64 as an int64 (a bitcast: free, and vectorizable)."""
+
     def codegen(context, builder, sig, args):
         return builder.bitcast(args[0], ir.IntType(64))
+
     return types.int64(types.float64), codegen
 
 
 @intrinsic
 def _i2f(typingctx, x):
     """The float64 with the bits of an int64."""
+
     def codegen(context, builder, sig, args):
         return builder.bitcast(args[0], ir.DoubleType())
+
     return types.float64(types.int64), codegen
 
 
@@ -70,9 +73,9 @@ _MAGIC_BITS = 0x4338000000000000
 @njit_leaf(inline="always")
 def vexp(x):
     """e^x (fdlibm e_exp.c without branches): < 1 ulp; inf above 709.78, 0 below -745.13, NaN for NaN."""
-    xc = min(max(x, -750.0), 750.0)          # NaN stays NaN here; it is put back at the end
+    xc = min(max(x, -750.0), 750.0)  # NaN stays NaN here; it is put back at the end
     xc = xc if xc == xc else 0.0
-    big = xc * _INV_LN2 + _MAGIC              # k = the integer nearest x / ln2 (ties to even)
+    big = xc * _INV_LN2 + _MAGIC  # k = the integer nearest x / ln2 (ties to even)
     kf = big - _MAGIC
     hi = xc - kf * _LN2_HI
     lo = kf * _LN2_LO
@@ -103,9 +106,9 @@ _MIN_NORMAL = 2.2250738585072014e-308
 def vlog(x):
     """The natural logarithm (fdlibm e_log.c without branches): < 1 ulp; -inf at 0, NaN below 0, inf at inf."""
     sub = x < _MIN_NORMAL
-    xs = x * _TWO54 if sub else x             # subnormal arguments scaled into the normal range
+    xs = x * _TWO54 if sub else x  # subnormal arguments scaled into the normal range
     ix = _f2i(xs)
-    hx = (ix >> 32) & 0x7FFFFFFF             # the high word, as fdlibm
+    hx = (ix >> 32) & 0x7FFFFFFF  # the high word, as fdlibm
     k = (hx >> 20) - 1023 - (54 if sub else 0)
     hx = hx & 0x000FFFFF
     i = (hx + 0x95F64) & 0x100000
@@ -114,7 +117,7 @@ def vlog(x):
     k = k + (i >> 20)
     f = m - 1.0
     s = f / (2.0 + f)
-    dk = _i2f(k + _MAGIC_BITS) - _MAGIC      # float(k) without a conversion instruction
+    dk = _i2f(k + _MAGIC_BITS) - _MAGIC  # float(k) without a conversion instruction
     z = s * s
     w = z * z
     t1 = w * (_LG2 + w * (_LG4 + w * _LG6))
@@ -126,5 +129,5 @@ def vlog(x):
     b = dk * _LN2_HI - ((s * (f - R) - dk * _LN2_LO) - f)
     out = a if big else b
     out = -math.inf if x == 0.0 else out
-    out = x if not (x < math.inf) else out    # inf and NaN
+    out = x if not (x < math.inf) else out  # inf and NaN
     return math.nan if x < 0.0 else out

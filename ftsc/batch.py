@@ -60,9 +60,9 @@ class BatchResult:
     T: float
     kept: dict
     messages: dict
-    chattering_index: np.ndarray = None
-    chattering_index_second_half: np.ndarray = None
-    steady_state_max_x1: np.ndarray = None
+    chattering_index: np.ndarray | None = None
+    chattering_index_second_half: np.ndarray | None = None
+    steady_state_max_x1: np.ndarray | None = None
     kernel: str = "scalar"
 
     @property
@@ -82,8 +82,10 @@ class BatchResult:
 
     def __repr__(self) -> str:
         ok = int(np.sum(~self.diverged))
-        return (f"BatchResult({len(self.status)} trajectories, {ok} succeeded, T={self.T:g}, dt={self.dt:g}, "
-                f"tol={self.tol:g}, kept={sorted(self.kept)}, kernel={self.kernel!r})")
+        return (
+            f"BatchResult({len(self.status)} trajectories, {ok} succeeded, T={self.T:g}, dt={self.dt:g}, "
+            f"tol={self.tol:g}, kept={sorted(self.kept)}, kernel={self.kernel!r})"
+        )
 
 
 def _times(last, nsteps, dt):
@@ -93,11 +95,30 @@ def _times(last, nsteps, dt):
     return t
 
 
-def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *,
-                   T: float, dt: float, z0_0=None, z1_0=None, method: str = "euler", tol: float = 1e-4,
-                   observer_tol: float = 1e-2, disturbance_params=None, controller_params=None,
-                   keep=(), save_every: int = 100, threads: int | None = None, discretization: str = "explicit",
-                   substeps: int = 1, chattering: bool = False, vectorized: bool | None = None) -> BatchResult:
+def simulate_batch(
+    plant: AffinePlant,
+    controller: Controller,
+    observer,
+    x1_0,
+    x2_0,
+    *,
+    T: float,
+    dt: float,
+    z0_0=None,
+    z1_0=None,
+    method: str = "euler",
+    tol: float = 1e-4,
+    observer_tol: float = 1e-2,
+    disturbance_params=None,
+    controller_params=None,
+    keep=(),
+    save_every: int = 100,
+    threads: int | None = None,
+    discretization: str = "explicit",
+    substeps: int = 1,
+    chattering: bool = False,
+    vectorized: bool | None = None,
+) -> BatchResult:
     """Simulate B trajectories of one closed loop in parallel.
 
     Parameters
@@ -164,10 +185,14 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     observer_tol = C.positive_number("observer_tol", observer_tol)
     save_every = C.save_every(save_every)
     threads = None if threads is None else C.integer("threads", threads, lo=1)
-    DP = None if disturbance_params is None else C.rows("disturbance_params", disturbance_params, B,
-                                                         plant.disturbance_params.shape[0])
-    CP = None if controller_params is None else C.rows("controller_params", controller_params, B,
-                                                       controller.cp.shape[0])
+    DP = (
+        None
+        if disturbance_params is None
+        else C.rows("disturbance_params", disturbance_params, B, plant.disturbance_params.shape[0])
+    )
+    CP = (
+        None if controller_params is None else C.rows("controller_params", controller_params, B, controller.cp.shape[0])
+    )
     if CP is not None:
         controller.check_constants(CP)
     if isinstance(keep, (str, bytes)) or not hasattr(keep, "__iter__"):
@@ -176,8 +201,11 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     if len(set(keep)) != len(keep):
         raise InputValueError(f"keep has repeated indices: {keep}")
     ns = n_saved(N, save_every) if keep else 0
-    C.check_memory(8.0 * len(keep) * (ns + 1) * (6 * n + 4) + 8.0 * B * (n * n + 12 * n + 16),
-                   f"{B:,} trajectories keeping {len(keep)} of them", "keep fewer trajectories or raise save_every")
+    C.check_memory(
+        8.0 * len(keep) * (ns + 1) * (6 * n + 4) + 8.0 * B * (n * n + 12 * n + 16),
+        f"{B:,} trajectories keeping {len(keep)} of them",
+        "keep fewer trajectories or raise save_every",
+    )
     save_k = save_indices(N, save_every) if keep else np.empty(0, np.int64)
     dp0 = plant.disturbance_params if DP is None else DP[0]
     cp0 = controller.cp if CP is None else CP[0]
@@ -190,9 +218,20 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
         warnings.warn(msg, FTSCWarning, stacklevel=2)
     kernel = Kernel(plant, controller, gains, method, discretization=discretization, substeps=substeps)
     Y0 = np.ascontiguousarray(np.stack([X1, X2, Z0, Z1], axis=1))
-    raw = kernel.run_batch(Y0, dt=dt, nsteps=N, tol=np.full(n, tol), obs_tol=observer_tol, DP=DP, CP=CP,
-                           keep=keep, save_k=save_k, threads=threads, online=C.boolean("chattering", chattering),
-                           vectorized=None if vectorized is None else C.boolean("vectorized", vectorized))
+    raw = kernel.run_batch(
+        Y0,
+        dt=dt,
+        nsteps=N,
+        tol=np.full(n, tol),
+        obs_tol=observer_tol,
+        DP=DP,
+        CP=CP,
+        keep=keep,
+        save_k=save_k,
+        threads=threads,
+        online=C.boolean("chattering", chattering),
+        vectorized=None if vectorized is None else C.boolean("vectorized", vectorized),
+    )
     st = _times(raw.last_above[:, :n], N, dt)
     ot = _times(raw.last_above[:, n], N, dt)
     ok = raw.status == 0
@@ -200,27 +239,63 @@ def simulate_batch(plant: AffinePlant, controller: Controller, observer, x1_0, x
     ot[~ok] = np.nan
     statuses = np.array([str(status_name(s)) for s in raw.status])
     messages = {}
-    for b in np.flatnonzero(~ok):
-        b = int(b)
-        messages[b] = kernel.failure_message(raw.status[b], raw.where[b], raw.kfail[b], dt, raw.Y[b],
-                                             dp=None if DP is None else DP[b], cp=None if CP is None else CP[b])
+    for bi in np.flatnonzero(~ok):
+        b = int(bi)
+        messages[b] = kernel.failure_message(
+            raw.status[b],
+            raw.where[b],
+            raw.kfail[b],
+            dt,
+            raw.Y[b],
+            dp=None if DP is None else DP[b],
+            cp=None if CP is None else CP[b],
+        )
     kept = {}
     o = raw.out
     for m, k in enumerate(keep):
         nsaved = int(raw.saved[k])
         Y = o.Y[m, :nsaved]
         kept[k] = SimulationResult(
-            t=o.T[m, :nsaved].copy(), x1=Y[:, 0].copy(), x2=Y[:, 1].copy(), z0=Y[:, 2].copy(), z1=Y[:, 3].copy(),
-            u=o.U[m, :nsaved].copy(), delta=o.D[m, :nsaved].copy(), energy=o.E[m, :nsaved].copy(),
-            path_length=o.L[m, :nsaved].copy(), status=status_name(raw.status[k]),
+            t=o.T[m, :nsaved].copy(),
+            x1=Y[:, 0].copy(),
+            x2=Y[:, 1].copy(),
+            z0=Y[:, 2].copy(),
+            z1=Y[:, 3].copy(),
+            u=o.U[m, :nsaved].copy(),
+            delta=o.D[m, :nsaved].copy(),
+            energy=o.E[m, :nsaved].copy(),
+            path_length=o.L[m, :nsaved].copy(),
+            status=status_name(raw.status[k]),
             message=messages.get(k, "batch trajectory"),
-            t_fail=float("nan") if ok[k] else float(raw.kfail[k]) * dt, dt=dt, method=method,
-            save_every=int(save_every), controller=controller.name,
-            meta={"batch_index": k, "plant": plant.name, "discretization": discretization, "substeps": substeps,
-                  "online": online_metrics(raw, k, T) if chattering else None})
+            t_fail=float("nan") if ok[k] else float(raw.kfail[k]) * dt,
+            dt=dt,
+            method=method,
+            save_every=int(save_every),
+            controller=controller.name,
+            meta={
+                "batch_index": k,
+                "plant": plant.name,
+                "discretization": discretization,
+                "substeps": substeps,
+                "online": online_metrics(raw, k, T) if chattering else None,
+            },
+        )
     nan = np.where(ok & bool(chattering), 1.0, np.nan)
-    return BatchResult(settling_times=st, observer_settling_time=ot, energy=raw.energy, path_length=raw.length,
-                       status=statuses, t_fail=np.where(ok, np.nan, raw.kfail * dt), tol=tol,
-                       observer_tol=observer_tol, dt=dt, T=T, kept=kept, messages=messages,
-                       chattering_index=raw.tv / T * nan, chattering_index_second_half=raw.tv2 / (0.5 * T) * nan,
-                       steady_state_max_x1=raw.xmax * nan, kernel=raw.kernel)
+    return BatchResult(
+        settling_times=st,
+        observer_settling_time=ot,
+        energy=raw.energy,
+        path_length=raw.length,
+        status=statuses,
+        t_fail=np.where(ok, np.nan, raw.kfail * dt),
+        tol=tol,
+        observer_tol=observer_tol,
+        dt=dt,
+        T=T,
+        kept=kept,
+        messages=messages,
+        chattering_index=raw.tv / T * nan,
+        chattering_index_second_half=raw.tv2 / (0.5 * T) * nan,
+        steady_state_max_x1=raw.xmax * nan,
+        kernel=raw.kernel,
+    )

@@ -81,10 +81,10 @@ def _check_lyapunov_args(alpha, beta, p, g, chi, where):
     chi = C.positive("chi", chi, where)
     bad = first_bad(p * chi < 1.0, p, chi)
     if bad is not None:
-        raise InputValueError(f"p*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0]*bad[1]:.6g} must be < 1 ({where})")
+        raise InputValueError(f"p*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0] * bad[1]:.6g} must be < 1 ({where})")
     bad = first_bad(g * chi > 1.0, g, chi)
     if bad is not None:
-        raise InputValueError(f"g*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0]*bad[1]:.6g} must be > 1 ({where})")
+        raise InputValueError(f"g*chi = {bad[0]:.6g}*{bad[1]:.6g} = {bad[0] * bad[1]:.6g} must be > 1 ({where})")
     return alpha, beta, p, g, chi
 
 
@@ -233,8 +233,14 @@ def observer_bound(*, k1, k2, k3, lam, sigma, delta) -> ObserverBound:
     T2 = (sigma + M * g_ob) / ((1 - M * h / k1) * m)
     T0 = sigma / m
     return ObserverBound(
-        gamma_ob=_out(g_ob), h=_out(h), M=_out(M), m=_out(m),
-        T_ob1=_out(g_ob), T_ob2=_out(T2), T_ob0=_out(T0), T_ob=_out(g_ob + T2 + T0),
+        gamma_ob=_out(g_ob),
+        h=_out(h),
+        M=_out(M),
+        m=_out(m),
+        T_ob1=_out(g_ob),
+        T_ob2=_out(T2),
+        T_ob0=_out(T0),
+        T_ob=_out(g_ob + T2 + T0),
     )
 
 
@@ -243,8 +249,12 @@ def _stage_gammas(fun, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2):
     C.open_interval("g1", g1, 1.0, 4.0, "range after (36)")
     C.open_interval("p2", p2, 0.0, 1.0, "after (28)")
     C.open_interval("g2", g2, 1.0, np.inf, "after (28)")
-    for name, v, w in (("alpha1", alpha1, "(24)"), ("beta1", beta1, "(24)"),
-                       ("alpha2", alpha2, "(28)"), ("beta2", beta2, "(28)")):
+    for name, v, w in (
+        ("alpha1", alpha1, "(24)"),
+        ("beta1", beta1, "(24)"),
+        ("alpha2", alpha2, "(28)"),
+        ("beta2", beta2, "(28)"),
+    ):
         C.positive(name, v, w)
     p1, g1, p2, g2 = (np.asarray(v, float) for v in (p1, g1, p2, g2))
     c1 = fun(2 * np.asarray(alpha1, float), 2 * np.asarray(beta1, float), (1 + p1) / 2, (1 + g1) / 2, 1.0)
@@ -252,8 +262,7 @@ def _stage_gammas(fun, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2):
     return np.asarray(c1), np.asarray(c2)
 
 
-def controller_bound(*, k1, k2, k3, lam, sigma, delta,
-                     alpha1, beta1, p1, g1, alpha2, beta2, p2, g2) -> ControllerBound:
+def controller_bound(*, k1, k2, k3, lam, sigma, delta, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2) -> ControllerBound:
     """Enhanced settling-time bound T_c of Theorem 3.
 
     ``T_c <= T_ob + gamma_c1 + gamma_c2`` with
@@ -267,13 +276,12 @@ def controller_bound(*, k1, k2, k3, lam, sigma, delta,
     ob = observer_bound(k1=k1, k2=k2, k3=k3, lam=lam, sigma=sigma, delta=delta)
     c1, c2 = _stage_gammas(gamma, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2)
     T_ob = np.asarray(ob.T_ob)
-    return ControllerBound(observer=ob, T_ob=ob.T_ob, gamma_c1=_out(c1), gamma_c2=_out(c2),
-                           T_c=_out(T_ob + c1 + c2))
+    return ControllerBound(observer=ob, T_ob=ob.T_ob, gamma_c1=_out(c1), gamma_c2=_out(c2), T_c=_out(T_ob + c1 + c2))
 
 
-def classical_controller_bound(*, k1, k2, k3, lam, sigma, delta,
-                               alpha1, beta1, p1, g1, alpha2, beta2, p2, g2,
-                               printed_observer_term: bool = False) -> ClassicalControllerBound:
+def classical_controller_bound(
+    *, k1, k2, k3, lam, sigma, delta, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2, printed_observer_term: bool = False
+) -> ClassicalControllerBound:
     """Classical bound T_c-bar of (50): Polyakov's bound used for each stage.
 
     The observer stage ``V' <= -2k1 V^(3/4) - 2k2 V^((1+lam)/2)`` gives
@@ -295,5 +303,12 @@ def classical_controller_bound(*, k1, k2, k3, lam, sigma, delta,
         T1 = np.asarray(polyakov_bound(2 * k1a, 2 * k2a, 0.75, (1 + lama) / 2, 1.0))
     c1, c2 = _stage_gammas(polyakov_bound, alpha1, beta1, p1, g1, alpha2, beta2, p2, g2)
     T_ob = T1 + np.asarray(ob.T_ob2) + np.asarray(ob.T_ob0)
-    return ClassicalControllerBound(T_ob1=_out(T1), T_ob2=ob.T_ob2, T_ob0=ob.T_ob0, T_ob=_out(T_ob),
-                                    T_c1=_out(c1), T_c2=_out(c2), T_c=_out(T_ob + c1 + c2))
+    return ClassicalControllerBound(
+        T_ob1=_out(T1),
+        T_ob2=ob.T_ob2,
+        T_ob0=ob.T_ob0,
+        T_ob=_out(T_ob),
+        T_c1=_out(c1),
+        T_c2=_out(c2),
+        T_c=_out(T_ob + c1 + c2),
+    )

@@ -24,6 +24,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -88,8 +89,10 @@ def _lock(folder: Path, wait: bool):
             pass
         os.close(fd)
         if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            raise FolderBusy(f"{folder} is in use by another run (PID {holder or 'unknown'}); wait for it to "
-                             "finish, pass --wait to queue behind it, or choose another --out") from None
+            raise FolderBusy(
+                f"{folder} is in use by another run (PID {holder or 'unknown'}); wait for it to "
+                "finish, pass --wait to queue behind it, or choose another --out"
+            ) from None
         raise
     os.ftruncate(fd, 0)
     os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
@@ -114,7 +117,7 @@ class ChunkStore:
 
     def __init__(self, folder, manifest: dict, sizes=(), note=None, wait=False, defaults=None):
         self.folder = Path(folder)
-        self._defaults = dict(defaults or {})     # values a manifest leaves out (named in a mismatch)
+        self._defaults = dict(defaults or {})  # values a manifest leaves out (named in a mismatch)
         self.chunks = self.folder / "chunks"
         try:
             self.chunks.mkdir(parents=True, exist_ok=True)
@@ -147,15 +150,19 @@ class ChunkStore:
                 if not isinstance(old, dict):
                     raise ValueError
             except (OSError, ValueError):
-                raise ManifestMismatch(f"{path} is unreadable; remove the folder {self.folder} (its chunks "
-                                       "cannot be matched to a run without it) or choose another --out") from None
+                raise ManifestMismatch(
+                    f"{path} is unreadable; remove the folder {self.folder} (its chunks "
+                    "cannot be matched to a run without it) or choose another --out"
+                ) from None
             if old != self.manifest:
                 keys = sorted(k for k in set(old) | set(self.manifest) if old.get(k) != self.manifest.get(k))
                 val = lambda d, k: d.get(k, self._defaults.get(k))  # noqa: E731
-                diff = "; ".join(f"{k}: folder has {val(old, k)!r}, this run has {val(self.manifest, k)!r}"
-                                 for k in keys)
-                raise ManifestMismatch(f"{self.folder} holds a different run ({diff}); "
-                                       "use another --out or remove the folder")
+                diff = "; ".join(
+                    f"{k}: folder has {val(old, k)!r}, this run has {val(self.manifest, k)!r}" for k in keys
+                )
+                raise ManifestMismatch(
+                    f"{self.folder} holds a different run ({diff}); use another --out or remove the folder"
+                )
         else:
             _write_atomic(path, lambda f: f.write((json.dumps(self.manifest, indent=2) + "\n").encode()))
         self.recomputed: list[int] = []
@@ -199,6 +206,7 @@ class ChunkStore:
         try:
             if p.is_dir() and not p.is_symlink():
                 import shutil
+
                 shutil.rmtree(p)
             else:
                 p.unlink()
@@ -238,5 +246,9 @@ class ChunkStore:
     def save(self, c: int, data: dict) -> None:
         arrays = {k: np.asarray(v) for k, v in data.items()}
         meta = self._meta(c)
-        _write_atomic(self.path(c), lambda f: np.savez(f, sha256=np.array(_digest(meta, arrays)),
-                                                       meta=np.array(json.dumps(meta, sort_keys=True)), **arrays))
+        payload: dict[str, Any] = {
+            "sha256": np.array(_digest(meta, arrays)),
+            "meta": np.array(json.dumps(meta, sort_keys=True)),
+            **arrays,
+        }
+        _write_atomic(self.path(c), lambda f: np.savez(f, **payload))

@@ -47,11 +47,19 @@ def _num(text):
 
 
 _PARAM_HELP = {
-    "k1": "observer gain k1 of (13)", "k2": "observer gain k2 of (13)", "k3": "observer gain k3 of (13)",
-    "lam": "observer exponent lambda > 1 of (13)", "alpha1": "manifold gain alpha1 of (24)",
-    "beta1": "manifold gain beta1 of (24)", "p1": "manifold exponent 1/2 < p1 < 1", "g1": "manifold exponent 1 < g1 < 4",
-    "eps": "switching radius eps of (29)/(45) (theta of Table 2)", "alpha2": "reaching gain alpha2 of (28)",
-    "beta2": "reaching gain beta2 of (28)", "p2": "reaching exponent 0 < p2 < 1", "g2": "reaching exponent g2 > 1",
+    "k1": "observer gain k1 of (13)",
+    "k2": "observer gain k2 of (13)",
+    "k3": "observer gain k3 of (13)",
+    "lam": "observer exponent lambda > 1 of (13)",
+    "alpha1": "manifold gain alpha1 of (24)",
+    "beta1": "manifold gain beta1 of (24)",
+    "p1": "manifold exponent 1/2 < p1 < 1",
+    "g1": "manifold exponent 1 < g1 < 4",
+    "eps": "switching radius eps of (29)/(45) (theta of Table 2)",
+    "alpha2": "reaching gain alpha2 of (28)",
+    "beta2": "reaching gain beta2 of (28)",
+    "p2": "reaching exponent 0 < p2 < 1",
+    "g2": "reaching exponent g2 > 1",
     "sigma": "sigma of Assumption 1: bound on ||z1(0) - Delta(0)||",
     "delta": "delta of Assumption 1: bound on ||dDelta/dt||",
 }
@@ -59,16 +67,24 @@ _PARAM_HELP = {
 
 def _add_param_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("parameters (paper symbols; fractions like 7/13 accepted)")
-    g.add_argument("--params", default=None, metavar="FILE.json",
-                   help="start from the parameters in this JSON file: the output of ftsc design --json or "
-                        "ftsc bounds --json, or an object of all 15 parameters; the flags below override it "
-                        "(default: Table 2)")
+    g.add_argument(
+        "--params",
+        default=None,
+        metavar="FILE.json",
+        help="start from the parameters in this JSON file: the output of ftsc design --json or "
+        "ftsc bounds --json, or an object of all 15 parameters; the flags below override it "
+        "(default: Table 2)",
+    )
     t2 = table2().to_flat()
     for name in FLAT_NAMES:
-        default = (f"{t2[name]:.6g}, fitted so that (49)-(50) give the printed bounds; Table 2 has none"
-                   if name == "sigma" else f"Table 2's {t2[name]:.6g}")
-        g.add_argument(f"--{name}", type=_num, default=None, metavar="X",
-                       help=f"{_PARAM_HELP[name]} (default: {default})")
+        default = (
+            f"{t2[name]:.6g}, fitted so that (49)-(50) give the printed bounds; Table 2 has none"
+            if name == "sigma"
+            else f"Table 2's {t2[name]:.6g}"
+        )
+        g.add_argument(
+            f"--{name}", type=_num, default=None, metavar="X", help=f"{_PARAM_HELP[name]} (default: {default})"
+        )
 
 
 def _params_file(path):
@@ -84,8 +100,10 @@ def _params_file(path):
         raise UsageError(f"--params {path}: not JSON ({e})") from None
     flat = data.get("params", data) if isinstance(data, dict) else None
     if not isinstance(flat, dict):
-        raise UsageError(f"--params {path}: expected a JSON object of the parameters (or one with a 'params' "
-                         "object, as ftsc design --json writes)")
+        raise UsageError(
+            f"--params {path}: expected a JSON object of the parameters (or one with a 'params' "
+            "object, as ftsc design --json writes)"
+        )
     try:
         return FTSCParams.from_flat(**{str(k): v for k, v in flat.items()})
     except InputError as e:
@@ -106,11 +124,22 @@ def _bounds_summary(params) -> dict:
     cl = params.classical_controller_bound()
     ob = cb.observer
     return {
-        "gamma_ob": ob.gamma_ob, "h": ob.h, "M": ob.M, "m": ob.m,
-        "T_ob1": ob.T_ob1, "T_ob2": ob.T_ob2, "T_ob0": ob.T_ob0, "T_ob": ob.T_ob,
-        "gamma_c1": cb.gamma_c1, "gamma_c2": cb.gamma_c2, "T_c": cb.T_c,
-        "T_ob_classical": cl.T_ob, "T_ob1_classical": cl.T_ob1,
-        "T_c1_classical": cl.T_c1, "T_c2_classical": cl.T_c2, "T_c_classical": cl.T_c,
+        "gamma_ob": ob.gamma_ob,
+        "h": ob.h,
+        "M": ob.M,
+        "m": ob.m,
+        "T_ob1": ob.T_ob1,
+        "T_ob2": ob.T_ob2,
+        "T_ob0": ob.T_ob0,
+        "T_ob": ob.T_ob,
+        "gamma_c1": cb.gamma_c1,
+        "gamma_c2": cb.gamma_c2,
+        "T_c": cb.T_c,
+        "T_ob_classical": cl.T_ob,
+        "T_ob1_classical": cl.T_ob1,
+        "T_c1_classical": cl.T_c1,
+        "T_c2_classical": cl.T_c2,
+        "T_c_classical": cl.T_c,
         "ratio_classical_over_enhanced": cl.T_c / cb.T_c,
         "params": params.to_flat(),
     }
@@ -123,7 +152,7 @@ def _fmt_num(v, digits=4) -> str:
     v = float(v)
     if not math.isfinite(v):
         return "inf" if v > 0 else ("-inf" if v < 0 else "nan")
-    if v != 0 and (abs(v) >= 1e6 or abs(v) < 10 ** -digits):
+    if v != 0 and (abs(v) >= 1e6 or abs(v) < 10**-digits):
         return f"{v:.4g}"
     return f"{v:.{digits}f}"
 
@@ -133,8 +162,10 @@ def _strict(summary: dict) -> dict:
     bad = [k for k, v in summary.items() if isinstance(v, float) and not math.isfinite(v)]
     out = {k: (None if k in bad else v) for k, v in summary.items()}
     if bad:
-        out["non_finite"] = {"keys": bad, "note": "these bounds overflow or are undefined for these parameters "
-                                                  "(null in JSON)"}
+        out["non_finite"] = {
+            "keys": bad,
+            "note": "these bounds overflow or are undefined for these parameters (null in JSON)",
+        }
     return out
 
 
@@ -168,7 +199,11 @@ def _cmd_bounds(args) -> int:
     p = s["params"]
     print("parameters: " + ", ".join(f"{k}={v:.6g}" for k, v in p.items()))
     for label, val in rows:
-        print(label if val is None else f"{label:<{width}}{_fmt_num(val):>12}" + (" s" if label.strip().startswith(("T", "gamma")) else ""))
+        print(
+            label
+            if val is None
+            else f"{label:<{width}}{_fmt_num(val):>12}" + (" s" if label.strip().startswith(("T", "gamma")) else "")
+        )
     return 0
 
 
@@ -212,6 +247,8 @@ def _load_object(text: str, flag: str):
                 raise UsageError(f"{flag}: no file {where}")
             name = path.stem
             spec = importlib.util.spec_from_file_location(name, path)
+            if spec is None or spec.loader is None:
+                raise UsageError(f"{flag}: {where} is not a Python file")
             mod = importlib.util.module_from_spec(spec)
             sys.modules[name] = mod
             sys.path.insert(0, str(path.resolve().parent))
@@ -240,8 +277,10 @@ def _plant_from(args):
     if name in BUILTIN_PLANTS:
         return {"table2": table2_plant}[name]()
     if ":" not in name:
-        raise UsageError(f"--plant: unknown plant {name!r}; built-in: {', '.join(BUILTIN_PLANTS)}; "
-                         "or give MODULE:ATTRIBUTE or FILE.py:ATTRIBUTE of your own AffinePlant")
+        raise UsageError(
+            f"--plant: unknown plant {name!r}; built-in: {', '.join(BUILTIN_PLANTS)}; "
+            "or give MODULE:ATTRIBUTE or FILE.py:ATTRIBUTE of your own AffinePlant"
+        )
     plant = _load_object(name, "--plant")
     if not isinstance(plant, AffinePlant):
         raise UsageError(f"--plant {name}: is a {type(plant).__name__}, not an ftsc.AffinePlant")
@@ -263,8 +302,9 @@ def _controller_from(args, params):
 def _controller_arg(text):
     if text in ("sync", "elementwise") or ":" in text:
         return text
-    raise argparse.ArgumentTypeError(f"must be sync, elementwise or MODULE:ATTRIBUTE of an ftsc.Controller, "
-                                     f"got {text!r}")
+    raise argparse.ArgumentTypeError(
+        f"must be sync, elementwise or MODULE:ATTRIBUTE of an ftsc.Controller, got {text!r}"
+    )
 
 
 def _cmd_simulate(args) -> int:
@@ -280,17 +320,29 @@ def _cmd_simulate(args) -> int:
         args.x2 = [0.0] * plant.n
     for name in ("x1", "x2"):
         if len(getattr(args, name)) != plant.n:
-            raise UsageError(f"--{name} needs {plant.n} components for plant {plant.name!r}, "
-                             f"got {len(getattr(args, name))}")
+            raise UsageError(
+                f"--{name} needs {plant.n} components for plant {plant.name!r}, got {len(getattr(args, name))}"
+            )
     if args.dt > args.T:
         raise UsageError(f"--dt {args.dt:g} must not exceed --T {args.T:g}")
     out_path = None
     if args.out:
         from .simulate import result_path
-        out_path = result_path(args.out)   # checked before the run, not after it
-    res = simulate(plant, ctrl, params.observer, np.array(args.x1), np.array(args.x2),
-                   T=args.T, dt=args.dt, method=args.method, save_every=args.save_every,
-                   discretization=args.discretization, substeps=args.substeps)
+
+        out_path = result_path(args.out)  # checked before the run, not after it
+    res = simulate(
+        plant,
+        ctrl,
+        params.observer,
+        np.array(args.x1),
+        np.array(args.x2),
+        T=args.T,
+        dt=args.dt,
+        method=args.method,
+        save_every=args.save_every,
+        discretization=args.discretization,
+        substeps=args.substeps,
+    )
     summary = summarize(res, tol=args.tol)
     if out_path is not None:
         res.meta["params"] = params.to_flat()
@@ -306,16 +358,22 @@ def _cmd_simulate(args) -> int:
             st = ", ".join("not settled by T" if v is None else f(v) for v in summary["settling_times"])
             print(f"settling times at tol {args.tol:g}: [{st}] s")
             na = " (n/a: a component did not settle by T)"
-            print(f"synchronization spread: {f(summary['sync_spread'])} s at the absolute tol, "
-                  f"{f(summary['sync_spread_relative'])} s at tolerances {summary['relative_tol']:g} of each "
-                  "component's size" + (na if summary["sync_spread"] is None else ""))
+            print(
+                f"synchronization spread: {f(summary['sync_spread'])} s at the absolute tol, "
+                f"{f(summary['sync_spread_relative'])} s at tolerances {summary['relative_tol']:g} of each "
+                "component's size" + (na if summary["sync_spread"] is None else "")
+            )
         print(f"control energy E = {f(summary['energy'], 2)}")
         pr = summary["path_length_ratio"]
-        print(f"path length = {f(summary['path_length'])} (ratio to the straight line "
-              f"{f(pr) if pr is not None else 'n/a: x1 did not move'})")
+        print(
+            f"path length = {f(summary['path_length'])} (ratio to the straight line "
+            f"{f(pr) if pr is not None else 'n/a: x1 did not move'})"
+        )
         ob = summary["observer_settling_time"]
-        print(f"observer settling time (||z1 - Delta|| <= 1e-2): "
-              f"{f(ob) + ' s' if ob is not None else 'n/a (not settled, or the run stopped early)'}")
+        print(
+            f"observer settling time (||z1 - Delta|| <= 1e-2): "
+            f"{f(ob) + ' s' if ob is not None else 'n/a (not settled, or the run stopped early)'}"
+        )
         print("final x1 = [" + ", ".join(f"{v:.3e}" for v in summary["final_x1"]) + "]")
         if out_path is not None:
             print(f"saved {summary['out']}")
@@ -346,9 +404,19 @@ def _cmd_study_sampling(args) -> int:
 
     formats = [f.strip() for f in args.formats.split(",") if f.strip()]
     progress = (lambda *a: None) if args.json else (lambda msg: print(msg, file=sys.stderr))
-    s = write_sampling(args.out, formats=formats, periods=list(args.periods), T=args.T, substeps=args.substeps,
-                       method=args.method, deadline=args.deadline, deadline_n=args.n,
-                       deadline_radius=args.radius, deadline_h=args.deadline_dt, progress=progress)
+    s = write_sampling(
+        args.out,
+        formats=formats,
+        periods=list(args.periods),
+        T=args.T,
+        substeps=args.substeps,
+        method=args.method,
+        deadline=args.deadline,
+        deadline_n=args.n,
+        deadline_radius=args.radius,
+        deadline_h=args.deadline_dt,
+        progress=progress,
+    )
     if args.json:
         print(json.dumps(s, allow_nan=False))
         return 0
@@ -362,9 +430,9 @@ def _cmd_study_sampling(args) -> int:
 
 
 def _cmd_design(args) -> int:
-    from .design import design_for_deadline
-
     import warnings
+
+    from .design import design_for_deadline
 
     params = _params_from(args)
     plant = _plant_from(args) if args.plant != "table2" else None
@@ -372,14 +440,17 @@ def _cmd_design(args) -> int:
     if args.radius is not None and args.dt is None:
         raise UsageError("--radius is the ball of the --dt check: give --dt (the control period) too")
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")           # the overshoot is reported below, in one place
-        d = design_for_deadline(params, args.deadline, observer_share=args.observer_share, plant=plant,
-                                dt=args.dt, radius=radius)
+        warnings.simplefilter("ignore")  # the overshoot is reported below, in one place
+        d = design_for_deadline(
+            params, args.deadline, observer_share=args.observer_share, plant=plant, dt=args.dt, radius=radius
+        )
     if d.overshoot and args.discretization != "implicit":
-        text = (f"explicit Euler at --dt {args.dt:g} overshoots on the ball R = {radius:g}: "
-                + "; ".join(o.text(args.dt) for o in d.overshoot)
-                + f". The implicit discretization does not overshoot at any dt: use it (--discretization implicit "
-                  f"in simulate and montecarlo), or a --dt <= {min(o.dt_max for o in d.overshoot):.3g} s")
+        text = (
+            f"explicit Euler at --dt {args.dt:g} overshoots on the ball R = {radius:g}: "
+            + "; ".join(o.text(args.dt) for o in d.overshoot)
+            + f". The implicit discretization does not overshoot at any dt: use it (--discretization implicit "
+            f"in simulate and montecarlo), or a --dt <= {min(o.dt_max for o in d.overshoot):.3g} s"
+        )
         if args.discretization is None:
             raise UsageError(text + "; or pass --discretization explicit to accept the risk")
         print(f"ftsc: warning: {text}", file=sys.stderr)
@@ -414,6 +485,7 @@ def _int_at_least(lo):
         if v < lo:
             raise argparse.ArgumentTypeError(f"must be >= {lo}, got {text!r}")
         return v
+
     return parse
 
 
@@ -422,33 +494,54 @@ _nonneg_int = _int_at_least(0)
 
 
 def _state_text(v) -> str:
-    return ("x1(0) = [" + ", ".join(_fmt_num(a, 4) for a in v["x1_0"]) + "], x2(0) = ["
-            + ", ".join(_fmt_num(a, 4) for a in v["x2_0"]) + "], z0(0) = [" + ", ".join(_fmt_num(a, 4) for a in v["z0_0"])
-            + "], z1(0) = [" + ", ".join(_fmt_num(a, 4) for a in v["z1_0"]) + "]")
+    return (
+        "x1(0) = ["
+        + ", ".join(_fmt_num(a, 4) for a in v["x1_0"])
+        + "], x2(0) = ["
+        + ", ".join(_fmt_num(a, 4) for a in v["x2_0"])
+        + "], z0(0) = ["
+        + ", ".join(_fmt_num(a, 4) for a in v["z0_0"])
+        + "], z1(0) = ["
+        + ", ".join(_fmt_num(a, 4) for a in v["z1_0"])
+        + "]"
+    )
 
 
 def _print_montecarlo(s, plant, args, shown=5) -> None:
     f = _fmt_num
-    print(f"{s['n']} trajectories, plant {plant.name!r}, {s['settings']['controller']} controller, "
-          f"radius {args.radius:g}, dt {args.dt:g} s, T {args.T:g} s")
+    print(
+        f"{s['n']} trajectories, plant {plant.name!r}, {s['settings']['controller']} controller, "
+        f"radius {args.radius:g}, dt {args.dt:g} s, T {args.T:g} s"
+    )
     if s["max_settling_time"] is None:
         print(f"settling time at tol {args.tol:g}: none of the trajectories settled by T")
     else:
         q = s["quantiles"]
-        of = (f" (of the {s['n'] - s['diverged'] - s['not_settled_by_T']} that settled)"
-              if s["diverged"] or s["not_settled_by_T"] else "")
-        print(f"settling time at tol {args.tol:g}{of}: max {f(s['max_settling_time'], 3)} s, median "
-              f"{f(q['q50'], 3)} s, q90 {f(q['q90'], 3)} s, q99 {f(q['q99'], 3)} s")
+        of = (
+            f" (of the {s['n'] - s['diverged'] - s['not_settled_by_T']} that settled)"
+            if s["diverged"] or s["not_settled_by_T"]
+            else ""
+        )
+        print(
+            f"settling time at tol {args.tol:g}{of}: max {f(s['max_settling_time'], 3)} s, median "
+            f"{f(q['q50'], 3)} s, q90 {f(q['q90'], 3)} s, q99 {f(q['q99'], 3)} s"
+        )
     tight = "n/a (nothing settled)" if s["tightness"] is None else f(s["tightness"], 3)
-    print(f"bounds: T_c (37) = {f(s['T_c'], 3)} s, T_c-bar (50) = {f(s['T_c_classical'], 3)} s; "
-          f"tightness max/T_c = {tight}")
+    print(
+        f"bounds: T_c (37) = {f(s['T_c'], 3)} s, T_c-bar (50) = {f(s['T_c_classical'], 3)} s; "
+        f"tightness max/T_c = {tight}"
+    )
     ob = s["max_observer_settling_time"]
-    print(f"observer: settled by {f(ob, 3) if ob is not None else 'n/a (did not settle)'} s at the latest, "
-          f"against T_ob (14) = {f(s['T_ob'], 3)} s"
-          + (f"; {s['observer_late']} later than T_ob" if s.get("observer_late") else ""))
+    print(
+        f"observer: settled by {f(ob, 3) if ob is not None else 'n/a (did not settle)'} s at the latest, "
+        f"against T_ob (14) = {f(s['T_ob'], 3)} s"
+        + (f"; {s['observer_late']} later than T_ob" if s.get("observer_late") else "")
+    )
     verdict = "certified on this sample" if not s["failures"] else "FAILED"
-    print(f"the bound {f(s['bound'], 3)} s: {verdict} -- {s['violations']} violations (settled later or not by T), "
-          f"{s['diverged']} stopped early (diverged or failed)")
+    print(
+        f"the bound {f(s['bound'], 3)} s: {verdict} -- {s['violations']} violations (settled later or not by T), "
+        f"{s['diverged']} stopped early (diverged or failed)"
+    )
     for kind, lst in (("violation", s["violation_list"]), ("stopped", s["stopped_list"])):
         for v in lst[:shown]:
             when = "not settled by T" if v["settling_time"] is None else f"settled at {f(v['settling_time'], 3)} s"
@@ -476,22 +569,39 @@ def _cmd_montecarlo(args) -> int:
     progress = None if quiet else sys.stderr
     if args.scheduler is not None:
         from .distributed import INSTALL_HINT
+
         try:
             import distributed  # noqa: F401
         except ImportError:
             raise UsageError(f"--scheduler: {INSTALL_HINT}") from None
     plant = _plant_from(args)
     controller = args.controller if args.controller in ("sync", "elementwise") else _controller_from(args, params)
-    kw = dict(T=args.T, dt=args.dt, seed=args.seed, sphere=args.sphere, x2_radius=args.x2_radius,
-              z0_radius=args.z0_radius, tol=args.tol, bound=args.bound, chunk=args.chunk, progress=progress,
-              scheduler=args.scheduler, wait=args.wait, method=args.method, discretization=args.discretization,
-              substeps=args.substeps, kernel=args.kernel)
+    kw = dict(
+        T=args.T,
+        dt=args.dt,
+        seed=args.seed,
+        sphere=args.sphere,
+        x2_radius=args.x2_radius,
+        z0_radius=args.z0_radius,
+        tol=args.tol,
+        bound=args.bound,
+        chunk=args.chunk,
+        progress=progress,
+        scheduler=args.scheduler,
+        wait=args.wait,
+        method=args.method,
+        discretization=args.discretization,
+        substeps=args.substeps,
+        kernel=args.kernel,
+    )
     if args.sweep:
         rows = mc.radius_sweep(plant, controller, params, args.sweep, args.n, out=args.out, **kw)
         out = {"sweep": rows}
         if args.out:
             from pathlib import Path
+
             import matplotlib.pyplot as plt
+
             Path(args.out).mkdir(parents=True, exist_ok=True)
             (Path(args.out) / "sweep.json").write_text(json.dumps(out, indent=2) + "\n")
             fig = mc.plot_sweep(rows)
@@ -501,9 +611,11 @@ def _cmd_montecarlo(args) -> int:
             print(json.dumps(out))
         else:
             for r in rows:
-                print(f"R = {r['radius']:>10g}: worst settling time {_maybe(r['max_settling_time'], '.3f')} s, "
-                      f"tightness {_maybe(r['tightness'], '.3f')}, violations {r['violations']}, "
-                      f"stopped early {r['diverged']}")
+                print(
+                    f"R = {r['radius']:>10g}: worst settling time {_maybe(r['max_settling_time'], '.3f')} s, "
+                    f"tightness {_maybe(r['tightness'], '.3f')}, violations {r['violations']}, "
+                    f"stopped early {r['diverged']}"
+                )
         return EXIT_BOUND_FAILED if any(r["failures"] for r in rows) else 0
     res = mc.run_montecarlo(plant, controller, params, args.n, args.radius, out=args.out, **kw)
     s = res.summary()
@@ -521,29 +633,47 @@ def _cmd_montecarlo(args) -> int:
 
 
 def _add_sampling_flags(p) -> None:
-    p.add_argument("--method", choices=["euler", "rk4"], default="euler",
-                   help="integrator of the plant (and the explicit observer) over a substep, control held "
-                        "(default: euler)")
-    p.add_argument("--discretization", choices=["explicit", "implicit"], default="explicit",
-                   help="the sampled-data laws: explicit (the continuous laws held, as in the paper) or implicit "
-                        "(backward Euler: no overshoot at any dt, no chattering) (default: explicit)")
-    p.add_argument("--substeps", type=_pos_int, default=1,
-                   help="integration substeps of the plant per control period (default: 1)")
+    p.add_argument(
+        "--method",
+        choices=["euler", "rk4"],
+        default="euler",
+        help="integrator of the plant (and the explicit observer) over a substep, control held (default: euler)",
+    )
+    p.add_argument(
+        "--discretization",
+        choices=["explicit", "implicit"],
+        default="explicit",
+        help="the sampled-data laws: explicit (the continuous laws held, as in the paper) or implicit "
+        "(backward Euler: no overshoot at any dt, no chattering) (default: explicit)",
+    )
+    p.add_argument(
+        "--substeps", type=_pos_int, default=1, help="integration substeps of the plant per control period (default: 1)"
+    )
 
 
 def _add_plant_flags(p) -> None:
-    p.add_argument("--plant", default="table2", metavar="PLANT",
-                   help="built-in plant (" + ", ".join(BUILTIN_PLANTS) + ") or MODULE:ATTRIBUTE or "
-                        "FILE.py:ATTRIBUTE of your own ftsc.AffinePlant, or of a function returning one "
-                        "(default: table2)")
-    p.add_argument("--controller", type=_controller_arg, default="sync", metavar="CTRL",
-                   help="sync (28), elementwise (44) -- with the parameter flags' gains -- or MODULE:ATTRIBUTE of "
-                        "an ftsc.Controller (default: sync)")
+    p.add_argument(
+        "--plant",
+        default="table2",
+        metavar="PLANT",
+        help="built-in plant (" + ", ".join(BUILTIN_PLANTS) + ") or MODULE:ATTRIBUTE or "
+        "FILE.py:ATTRIBUTE of your own ftsc.AffinePlant, or of a function returning one "
+        "(default: table2)",
+    )
+    p.add_argument(
+        "--controller",
+        type=_controller_arg,
+        default="sync",
+        metavar="CTRL",
+        help="sync (28), elementwise (44) -- with the parameter flags' gains -- or MODULE:ATTRIBUTE of "
+        "an ftsc.Controller (default: sync)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="ftsc", description="Fixed-time-synchronized control (Jiang, Ge, Ji, Li).")
     from . import __version__
+
     parser.add_argument("--version", action="version", version=f"ftsc {__version__}", help="print the version")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -557,12 +687,17 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--x1", type=_vector, required=True, help="initial x1, e.g. 1,2,3 (required)")
     ps.add_argument("--x2", type=_vector, default=None, help="initial x2 (default: 0)")
     ps.add_argument("--T", type=_positive, default=10.0, help="horizon in s (default: 10)")
-    ps.add_argument("--dt", type=_positive, default=1e-4,
-                    help="control period in s: u is computed every dt and held (default: 1e-4)")
+    ps.add_argument(
+        "--dt",
+        type=_positive,
+        default=1e-4,
+        help="control period in s: u is computed every dt and held (default: 1e-4)",
+    )
     ps.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance on |x1,i| (default: 1e-4)")
     _add_sampling_flags(ps)
-    ps.add_argument("--save-every", type=_pos_int, default=1, dest="save_every",
-                    help="keep every N-th step (default: 1)")
+    ps.add_argument(
+        "--save-every", type=_pos_int, default=1, dest="save_every", help="keep every N-th step (default: 1)"
+    )
     ps.add_argument("--out", default=None, help="save the run to this .npz file (default: not saved)")
     ps.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     _add_param_flags(ps)
@@ -572,61 +707,105 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
     pr.add_argument("--dt", type=_positive, default=1e-5, help="fixed step in s (default: 1e-5)")
     pr.add_argument("--T", type=_positive, default=20.0, help="horizon in s, at least 8 (default: 20)")
-    pr.add_argument("--formats", default="png,pdf",
-                    help="figure formats, comma-separated from png, pdf, svg (default: png,pdf)")
-    pr.add_argument("--force", action="store_true",
-                    help="replace --out even if it holds something other than a previous reproduction "
-                         "(default: refuse)")
+    pr.add_argument(
+        "--formats", default="png,pdf", help="figure formats, comma-separated from png, pdf, svg (default: png,pdf)"
+    )
+    pr.add_argument(
+        "--force",
+        action="store_true",
+        help="replace --out even if it holds something other than a previous reproduction (default: refuse)",
+    )
     pr.set_defaults(func=_cmd_reproduce)
 
     pst = sub.add_parser("study", help="studies beyond the paper (see: ftsc study sampling --help)")
     sst = pst.add_subparsers(dest="study", required=True, metavar="STUDY", help="the study to run")
-    pss = sst.add_parser("sampling", help="explicit vs implicit laws on a digital controller (control period h), "
-                                          "and a deadline design at a given h by Monte Carlo")
+    pss = sst.add_parser(
+        "sampling",
+        help="explicit vs implicit laws on a digital controller (control period h), "
+        "and a deadline design at a given h by Monte Carlo",
+    )
     pss.add_argument("--out", default="results/sampling", help="output folder (default: results/sampling)")
-    pss.add_argument("--periods", type=_vector, default=[1e-2, 1e-3, 1e-4],
-                     help="control periods h in s, comma-separated (default: 0.01,0.001,0.0001)")
+    pss.add_argument(
+        "--periods",
+        type=_vector,
+        default=[1e-2, 1e-3, 1e-4],
+        help="control periods h in s, comma-separated (default: 0.01,0.001,0.0001)",
+    )
     pss.add_argument("--T", type=_positive, default=10.0, help="horizon in s (default: 10)")
-    pss.add_argument("--method", choices=["euler", "rk4"], default="rk4",
-                     help="integrator of the plant per substep (default: rk4)")
-    pss.add_argument("--substeps", type=_pos_int, default=10,
-                     help="integration substeps per control period (default: 10)")
-    pss.add_argument("--deadline", type=_positive, default=0.3,
-                     help="deadline D in s of the design checked by Monte Carlo (default: 0.3)")
-    pss.add_argument("--deadline-dt", dest="deadline_dt", type=_positive, default=1e-4,
-                     help="control period of the design check in s (default: 0.0001)")
-    pss.add_argument("--radius", type=_positive, default=1e3,
-                     help="radius of the initial states of the design check (default: 1000)")
-    pss.add_argument("--n", type=_pos_int, default=200,
-                     help="trajectories of the design check (default: 200)")
-    pss.add_argument("--formats", default="png,pdf",
-                     help="figure formats, comma-separated from png, pdf, svg (default: png,pdf)")
+    pss.add_argument(
+        "--method", choices=["euler", "rk4"], default="rk4", help="integrator of the plant per substep (default: rk4)"
+    )
+    pss.add_argument(
+        "--substeps", type=_pos_int, default=10, help="integration substeps per control period (default: 10)"
+    )
+    pss.add_argument(
+        "--deadline",
+        type=_positive,
+        default=0.3,
+        help="deadline D in s of the design checked by Monte Carlo (default: 0.3)",
+    )
+    pss.add_argument(
+        "--deadline-dt",
+        dest="deadline_dt",
+        type=_positive,
+        default=1e-4,
+        help="control period of the design check in s (default: 0.0001)",
+    )
+    pss.add_argument(
+        "--radius", type=_positive, default=1e3, help="radius of the initial states of the design check (default: 1000)"
+    )
+    pss.add_argument("--n", type=_pos_int, default=200, help="trajectories of the design check (default: 200)")
+    pss.add_argument(
+        "--formats", default="png,pdf", help="figure formats, comma-separated from png, pdf, svg (default: png,pdf)"
+    )
     pss.add_argument("--json", action="store_true", help="print the summary as one JSON object (default: text)")
     pss.set_defaults(func=_cmd_study_sampling)
 
     pd = sub.add_parser("design", help="scale the gains so that the bound T_c (37) meets a deadline")
     pd.add_argument("--deadline", type=_positive, required=True, help="required settling-time bound in s (required)")
-    pd.add_argument("--plant", default="table2", metavar="PLANT",
-                    help="check the plant's declared sup||dDelta/dt|| against delta: a built-in name or "
-                         "MODULE:ATTRIBUTE (default: table2)")
-    pd.add_argument("--observer-share", dest="observer_share", type=_num, default=0.25,
-                    help="largest share of the deadline left to the observer bound T_ob (default: 0.25)")
-    pd.add_argument("--dt", type=_positive, default=None,
-                    help="the control period the gains will run at: check that explicit Euler does not overshoot "
-                         "on the ball of --radius (default: no check)")
-    pd.add_argument("--radius", type=_positive, default=None,
-                    help="radius R of the initial states for the --dt check (default: 100 with --dt)")
-    pd.add_argument("--discretization", choices=["explicit", "implicit"], default=None,
-                    help="the laws the gains will run with: with --dt, a predicted overshoot refuses the design "
-                         "unless this is given (explicit: warn only; implicit: no overshoot) (default: not given)")
+    pd.add_argument(
+        "--plant",
+        default="table2",
+        metavar="PLANT",
+        help="check the plant's declared sup||dDelta/dt|| against delta: a built-in name or "
+        "MODULE:ATTRIBUTE (default: table2)",
+    )
+    pd.add_argument(
+        "--observer-share",
+        dest="observer_share",
+        type=_num,
+        default=0.25,
+        help="largest share of the deadline left to the observer bound T_ob (default: 0.25)",
+    )
+    pd.add_argument(
+        "--dt",
+        type=_positive,
+        default=None,
+        help="the control period the gains will run at: check that explicit Euler does not overshoot "
+        "on the ball of --radius (default: no check)",
+    )
+    pd.add_argument(
+        "--radius",
+        type=_positive,
+        default=None,
+        help="radius R of the initial states for the --dt check (default: 100 with --dt)",
+    )
+    pd.add_argument(
+        "--discretization",
+        choices=["explicit", "implicit"],
+        default=None,
+        help="the laws the gains will run with: with --dt, a predicted overshoot refuses the design "
+        "unless this is given (explicit: warn only; implicit: no overshoot) (default: not given)",
+    )
     pd.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     _add_param_flags(pd)
     pd.set_defaults(func=_cmd_design)
 
     pm = sub.add_parser("montecarlo", help="Monte Carlo certification of the settling-time bound T_c (37)")
     pm.add_argument("--n", type=_pos_int, required=True, help="number of trajectories (required)")
-    pm.add_argument("--radius", type=_positive, default=None,
-                    help="radius R of the initial states (this or --sweep is required)")
+    pm.add_argument(
+        "--radius", type=_positive, default=None, help="radius R of the initial states (this or --sweep is required)"
+    )
     pm.add_argument("--sweep", type=_vector, default=None, help="radii for a sweep, e.g. 1,10,100,1000")
     _add_plant_flags(pm)
     pm.add_argument("--T", type=_positive, default=10.0, help="horizon in s, at least the bound (default: 10)")
@@ -634,24 +813,43 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sampling_flags(pm)
     pm.add_argument("--tol", type=_positive, default=1e-4, help="settling tolerance on |x1,i| (default: 1e-4)")
     pm.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the initial states (default: 0)")
-    pm.add_argument("--sphere", action="store_true",
-                    help="sample on the sphere of radius R instead of in the ball (default: the ball)")
+    pm.add_argument(
+        "--sphere",
+        action="store_true",
+        help="sample on the sphere of radius R instead of in the ball (default: the ball)",
+    )
     pm.add_argument("--x2-radius", dest="x2_radius", type=_num, default=None, help="radius for x2(0) (default: R)")
-    pm.add_argument("--z0-radius", dest="z0_radius", type=_num, default=None,
-                    help="radius of the initial observer error z0(0) - x2(0) (default: R)")
+    pm.add_argument(
+        "--z0-radius",
+        dest="z0_radius",
+        type=_num,
+        default=None,
+        help="radius of the initial observer error z0(0) - x2(0) (default: R)",
+    )
     pm.add_argument("--bound", type=_positive, default=None, help="bound to check (default: T_c of (37))")
     pm.add_argument("--chunk", type=_pos_int, default=1000, help="trajectories per chunk (default: 1000)")
-    pm.add_argument("--out", default=None,
-                    help="folder for montecarlo.json, the histogram and the chunk checkpoints; rerun to resume "
-                         "(default: nothing written)")
-    pm.add_argument("--scheduler", default=None,
-                    help="Dask scheduler address tcp://HOST:PORT, or 'local' for a LocalCluster; needs "
-                         "ftsc[distributed] (default: run here)")
-    pm.add_argument("--wait", action="store_true",
-                    help="if another run holds --out, wait for it (default: refuse, naming its PID)")
-    pm.add_argument("--kernel", choices=["auto", "vector", "scalar"], default="auto",
-                    help="batch loop: the vectorized kernel whenever it can run the loop (auto), always (vector, "
-                         "else an error says why), or the scalar loop of simulate (default: auto)")
+    pm.add_argument(
+        "--out",
+        default=None,
+        help="folder for montecarlo.json, the histogram and the chunk checkpoints; rerun to resume "
+        "(default: nothing written)",
+    )
+    pm.add_argument(
+        "--scheduler",
+        default=None,
+        help="Dask scheduler address tcp://HOST:PORT, or 'local' for a LocalCluster; needs "
+        "ftsc[distributed] (default: run here)",
+    )
+    pm.add_argument(
+        "--wait", action="store_true", help="if another run holds --out, wait for it (default: refuse, naming its PID)"
+    )
+    pm.add_argument(
+        "--kernel",
+        choices=["auto", "vector", "scalar"],
+        default="auto",
+        help="batch loop: the vectorized kernel whenever it can run the loop (auto), always (vector, "
+        "else an error says why), or the scalar loop of simulate (default: auto)",
+    )
     pm.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     pm.add_argument("--progress", action="store_true", help="show progress even with --json (default: off)")
     _add_param_flags(pm)
@@ -671,7 +869,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("ftsc: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:             # e.g. `ftsc bounds | head`: the reader left; say nothing more
+    except BrokenPipeError:  # e.g. `ftsc bounds | head`: the reader left; say nothing more
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -15,6 +15,7 @@ References
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -38,8 +39,8 @@ __all__ = [
 
 # branch codes of the switching manifolds (29)/(45)
 BRANCH_ON_MANIFOLD = 0  # s* = 0: singularity-free form (41)-(43)
-BRANCH_OUTER = 1        # s* != 0, ||x1|| > eps: (24)
-BRANCH_INNER = 2        # s* != 0, ||x1|| <= eps: l1 x1 + l2 sig_n^4(x1)
+BRANCH_OUTER = 1  # s* != 0, ||x1|| > eps: (24)
+BRANCH_INNER = 2  # s* != 0, ||x1|| <= eps: l1 x1 + l2 sig_n^4(x1)
 
 
 def switching_constants(alpha1, beta1, p1, g1, eps):
@@ -91,8 +92,11 @@ def _sync_coeffs(x1, x2, cp):
             break
     if on:
         # (43): J = a1^2 p1 sig_n^{2p1-1} + b1^2 g1 sig_n^{2g1-1} + a1 b1 (p1+g1) sig_n^{p1+g1-1}
-        cj = (a1 * a1 * p1 * _pow_norm(r, 2 * p1 - 1) + b1 * b1 * g1 * _pow_norm(r, 2 * g1 - 1)
-              + a1 * b1 * (p1 + g1) * _pow_norm(r, p1 + g1 - 1))
+        cj = (
+            a1 * a1 * p1 * _pow_norm(r, 2 * p1 - 1)
+            + b1 * b1 * g1 * _pow_norm(r, 2 * g1 - 1)
+            + a1 * b1 * (p1 + g1) * _pow_norm(r, p1 + g1 - 1)
+        )
         return rho2, -cj, 0.0, BRANCH_ON_MANIFOLD
     xx = 0.0
     for i in range(x1.shape[0]):
@@ -151,13 +155,16 @@ def _ew_coeffs(x, y, cp):
     p1 = cp[2]
     g1 = cp[3]
     eps = cp[4]
-    xp, xg = _abs_pow2(x, p1, g1)             # |x|^p1, |x|^g1
+    xp, xg = _abs_pow2(x, p1, g1)  # |x|^p1, |x|^g1
     sg = _sign(x)
     s_out = sg * (a1 * xp + b1 * xg)
     if y + s_out == 0.0:
         # on the manifold: d/dt s_s = -(a1^2 p1 sig^{2p1-1} + b1^2 g1 sig^{2g1-1} + a1 b1 (p1+g1) sig^{p1+g1-1})
-        d = -(a1 * a1 * p1 * _sig(x, 2 * p1 - 1) + b1 * b1 * g1 * _sig(x, 2 * g1 - 1)
-              + a1 * b1 * (p1 + g1) * _sig(x, p1 + g1 - 1))
+        d = -(
+            a1 * a1 * p1 * _sig(x, 2 * p1 - 1)
+            + b1 * b1 * g1 * _sig(x, 2 * g1 - 1)
+            + a1 * b1 * (p1 + g1) * _sig(x, p1 + g1 - 1)
+        )
         return s_out, d, BRANCH_ON_MANIFOLD
     ax = abs(x)
     if ax > eps:
@@ -235,7 +242,7 @@ def _root(r, lw, o, la, lb, p, g):
         lw[o] = np.nan
         return 0.0
     lr = math.log(r)
-    if lw[o] == lw[o]:   # not NaN: a root is known from the last step
+    if lw[o] == lw[o]:  # not NaN: a root is known from the last step
         y, q, G1 = _implicit_root_near(lr, lw[o], lw[o + 1], lw[o + 2], lw[o + 3], la, lb, p, g)
     else:
         y, q, G1 = _implicit_root(lr, la, lb, p, g)
@@ -265,10 +272,10 @@ def _sync_law_implicit(x1, x2, zhat, f0v, cp, v, lw):
     # s_s^h(x1) = k1 x1: the root at ||x1||, warm-started from the prediction made at the last step
     r1 = _norm(x1)
     q1 = _root(r1, lw, 0, la1, lb1, p1, g1)
-    q1p = _root(_norm_axpy(x1, h, x2), lw, 0, la1, lb1, p1, g1)   # the predicted x1 + h x2, from that root
+    q1p = _root(_norm_axpy(x1, h, x2), lw, 0, la1, lb1, p1, g1)  # the predicted x1 + h x2, from that root
     k1 = q1 / h
     k1p = q1p / h
-    k2 = _root(_norm_axpy(x2, k1, x1), lw, 4, cp[CP_LA2], cp[CP_LB2], p2, g2) / h   # s = x2 + k1 x1
+    k2 = _root(_norm_axpy(x2, k1, x1), lw, 4, cp[CP_LA2], cp[CP_LB2], p2, g2) / h  # s = x2 + k1 x1
     for i in range(n):
         xp = x1[i] + h * x2[i]
         v[i] = (k1p * xp - k1 * x1[i]) / h + k2 * (x2[i] + k1 * x1[i]) + f0v[i] + zhat[i]
@@ -310,8 +317,7 @@ IMPLICIT_CODE = {0: 3, 1: 4, 2: 2}
 def _pack(manifold: SlidingManifold, reaching: ReachingLaw, lfun) -> np.ndarray:
     m, r = manifold, reaching
     la, lb = lfun(m.alpha1, m.beta1, m.p1, m.g1, m.eps)
-    return np.array([m.alpha1, m.beta1, m.p1, m.g1, m.eps, la, lb,
-                     r.alpha2, r.beta2, r.p2, r.g2], dtype=float)
+    return np.array([m.alpha1, m.beta1, m.p1, m.g1, m.eps, la, lb, r.alpha2, r.beta2, r.p2, r.g2], dtype=float)
 
 
 _LAW_SIGNATURE = "law(x1, x2, zhat, f0v, cp, v)"
@@ -370,7 +376,9 @@ class Controller:
 
     def __repr__(self) -> str:
         py = getattr(self.law, "py_func", self.law)
-        return f"Controller({getattr(py, '__qualname__', self.law)!r}, constants={self.cp.tolist()}, name={self.name!r})"
+        return (
+            f"Controller({getattr(py, '__qualname__', self.law)!r}, constants={self.cp.tolist()}, name={self.name!r})"
+        )
 
     def check_constants(self, CP) -> None:
         """Check per-trajectory constants for this law (a law of your own: nothing to check here)."""
@@ -378,10 +386,17 @@ class Controller:
     def check(self, x1, x2, zhat, f0v, cp=None) -> np.ndarray:
         """Call the law once and raise (one line naming it) on a wrong signature, shape or value; returns v."""
         x1 = np.ascontiguousarray(x1, float)
-        args = (x1.copy(), np.ascontiguousarray(x2, float).copy(), np.ascontiguousarray(zhat, float).copy(),
-                np.ascontiguousarray(f0v, float).copy(), self.cp if cp is None else cp, np.empty(x1.shape[0]))
-        return check_out_function(self.law, f"controller {self.name!r} law", args, _LAW_SIGNATURE, _LAW_HINT,
-                                  require_finite=False)
+        args = (
+            x1.copy(),
+            np.ascontiguousarray(x2, float).copy(),
+            np.ascontiguousarray(zhat, float).copy(),
+            np.ascontiguousarray(f0v, float).copy(),
+            self.cp if cp is None else cp,
+            np.empty(x1.shape[0]),
+        )
+        return check_out_function(
+            self.law, f"controller {self.name!r} law", args, _LAW_SIGNATURE, _LAW_HINT, require_finite=False
+        )
 
     def v(self, x1, x2, zhat, f0v) -> np.ndarray:
         """The law's output ``v`` (the control is ``u = -G0^{-1} v``)."""
@@ -402,15 +417,17 @@ class Controller:
 def _vec(name, a, n=None):
     arr = np.ascontiguousarray(C.real(name, a), dtype=float)
     if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
-        raise InputValueError(f"{name} must be a 1-D array" + (f" of length {n}" if n else "") + f", got shape {arr.shape}")
+        raise InputValueError(
+            f"{name} must be a 1-D array" + (f" of length {n}" if n else "") + f", got shape {arr.shape}"
+        )
     return arr
 
 
 class _SlidingModeController(Controller):
     """Shared construction of the two sliding-mode laws: manifold, reaching law, packed constants."""
 
-    _switching = None  # staticmethod returning the two switching constants for the manifold
-    _law = None
+    _switching: Any = None  # staticmethod returning the two switching constants for the manifold
+    _law: Any = None
     _name = ""
 
     def __init__(self, manifold: SlidingManifold, reaching: ReachingLaw):
@@ -441,14 +458,16 @@ class _SlidingModeController(Controller):
         for b, row in enumerate(np.atleast_2d(CP)):
             try:
                 m = SlidingManifold(*row[:5])
-                r = ReachingLaw(*row[7:11])
+                ReachingLaw(*row[7:11])
             except (InputValueError, InputTypeError) as e:
                 raise InputValueError(f"controller_params row {b}: {e}") from None
             la, lb = type(self)._switching(m.alpha1, m.beta1, m.p1, m.g1, m.eps)
             if not (np.isclose(row[5], la, rtol=1e-12, atol=0) and np.isclose(row[6], lb, rtol=1e-12, atol=0)):
-                raise InputValueError(f"controller_params row {b}: the switching constants {row[5]:.6g}, {row[6]:.6g} "
-                                      f"are not those of its manifold ({la:.6g}, {lb:.6g}); build rows with "
-                                      f"{type(self).__name__}(manifold, reaching).cp")
+                raise InputValueError(
+                    f"controller_params row {b}: the switching constants {row[5]:.6g}, {row[6]:.6g} "
+                    f"are not those of its manifold ({la:.6g}, {lb:.6g}); build rows with "
+                    f"{type(self).__name__}(manifold, reaching).cp"
+                )
 
     def sliding_variable(self, x1, x2):
         """``s = x2 + s_s`` of (31) / (44)."""
@@ -508,8 +527,7 @@ class ElementwiseController(_SlidingModeController):
         x1 = _vec("x1", x1)
         x2 = _vec("x2", x2, x1.shape[0])
         out = [_ew_coeffs(a, b, self.cp) for a, b in zip(x1, x2)]
-        return (np.array([o[0] for o in out]), np.array([o[1] for o in out]),
-                np.array([int(o[2]) for o in out]))
+        return (np.array([o[0] for o in out]), np.array([o[1] for o in out]), np.array([int(o[2]) for o in out]))
 
 
 class ZeroInput(Controller):

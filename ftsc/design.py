@@ -40,12 +40,20 @@ class Design:
     overshoot: tuple = ()
 
     def as_dict(self) -> dict:
-        return {"deadline": self.deadline, "T_c": self.T_c, "T_ob": self.T_ob,
-                "controller_scale": self.controller_scale, "observer_scale": self.observer_scale,
-                "params": self.params.to_flat(), "dt": self.dt, "radius": self.radius,
-                "explicit_overshoot": [{"law": o.law, "radius": o.radius,
-                                        "r_hi": None if math.isnan(o.r_hi) else o.r_hi, "dt_max": o.dt_max}
-                                       for o in self.overshoot]}
+        return {
+            "deadline": self.deadline,
+            "T_c": self.T_c,
+            "T_ob": self.T_ob,
+            "controller_scale": self.controller_scale,
+            "observer_scale": self.observer_scale,
+            "params": self.params.to_flat(),
+            "dt": self.dt,
+            "radius": self.radius,
+            "explicit_overshoot": [
+                {"law": o.law, "radius": o.radius, "r_hi": None if math.isnan(o.r_hi) else o.r_hi, "dt_max": o.dt_max}
+                for o in self.overshoot
+            ],
+        }
 
     def controller(self, kind: str = "sync"):
         """The designed controller: ``"sync"`` (28) or ``"elementwise"`` (44) with the scaled gains."""
@@ -70,15 +78,17 @@ class Design:
 class Overshoot:
     """Where explicit Euler at the control period ``dt`` overshoots a law on the ball of initial states."""
 
-    law: str            # "manifold (29)", "reaching law (28)", "observer (13)"
-    radius: float       # the largest radius the ball reaches for this law's variable
-    r_hi: float         # above this radius one explicit step overshoots zero (nan: at every radius)
-    dt_max: float       # the largest period without that overshoot at ``radius``
+    law: str  # "manifold (29)", "reaching law (28)", "observer (13)"
+    radius: float  # the largest radius the ball reaches for this law's variable
+    r_hi: float  # above this radius one explicit step overshoots zero (nan: at every radius)
+    dt_max: float  # the largest period without that overshoot at ``radius``
 
     def text(self, dt) -> str:
         where = "at every radius" if math.isnan(self.r_hi) else f"above {self.r_hi:.4g}"
-        return (f"the {self.law} overshoots {where}, and the ball reaches {self.radius:.4g} "
-                f"(explicit Euler needs dt <= {self.dt_max:.3g} s there, dt = {dt:g} s)")
+        return (
+            f"the {self.law} overshoots {where}, and the ball reaches {self.radius:.4g} "
+            f"(explicit Euler needs dt <= {self.dt_max:.3g} s there, dt = {dt:g} s)"
+        )
 
 
 def explicit_overshoot(params: FTSCParams, dt, radius, *, x2_radius=None, z0_radius=None) -> list[Overshoot]:
@@ -99,11 +109,13 @@ def explicit_overshoot(params: FTSCParams, dt, radius, *, x2_radius=None, z0_rad
     R2 = R if x2_radius is None else C.nonnegative_number("x2_radius", x2_radius)
     R0 = R if z0_radius is None else C.nonnegative_number("z0_radius", z0_radius)
     m, r, o = params.manifold, params.reaching, params.observer
-    S = R2 + m.alpha1 * R ** m.p1 + m.beta1 * R ** m.g1
+    S = R2 + m.alpha1 * R**m.p1 + m.beta1 * R**m.g1
     found = []
-    for law, rad, (a, b, p, g) in (("manifold (29)", R, (m.alpha1, m.beta1, m.p1, m.g1)),
-                                   ("reaching law (28)", S, (r.alpha2, r.beta2, r.p2, r.g2)),
-                                   ("observer (13)", R0, (o.k1, o.k2, 0.5, o.lam))):
+    for law, rad, (a, b, p, g) in (
+        ("manifold (29)", R, (m.alpha1, m.beta1, m.p1, m.g1)),
+        ("reaching law (28)", S, (r.alpha2, r.beta2, r.p2, r.g2)),
+        ("observer (13)", R0, (o.k1, o.k2, 0.5, o.lam)),
+    ):
         if rad <= 0:
             continue
         r_lo, r_hi = explicit_overshoot_radius(dt, a, b, p, g)
@@ -124,8 +136,17 @@ def _t_ob(p: FTSCParams, s: float) -> float:
         return math.inf
 
 
-def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: float = 0.25,
-                        plant=None, dt=None, radius=None, x2_radius=None, z0_radius=None) -> Design:
+def design_for_deadline(
+    params: FTSCParams,
+    deadline: float,
+    *,
+    observer_share: float = 0.25,
+    plant=None,
+    dt=None,
+    radius=None,
+    x2_radius=None,
+    z0_radius=None,
+) -> Design:
     """Scale the gains of ``params`` so that the bound T_c (37) equals ``deadline``.
 
     The observer gets at most ``observer_share`` of the deadline: if its bound
@@ -179,22 +200,34 @@ def design_for_deadline(params: FTSCParams, deadline: float, *, observer_share: 
     T_ob = p_obs.observer_bound().T_ob
     kappa = (cb.gamma_c1 + cb.gamma_c2) / (D - T_ob)
     m, r = p_obs.manifold, p_obs.reaching
-    out = p_obs.replace(alpha1=kappa * m.alpha1, beta1=kappa * m.beta1,
-                        alpha2=kappa * r.alpha2, beta2=kappa * r.beta2)
-    over = ()
+    out = p_obs.replace(alpha1=kappa * m.alpha1, beta1=kappa * m.beta1, alpha2=kappa * r.alpha2, beta2=kappa * r.beta2)
+    over: tuple = ()
     if dt is not None or radius is not None:
         if dt is None or radius is None:
-            raise InputValueError("the sample-rate check needs both dt (the control period) and radius (of the "
-                                  "initial states)")
+            raise InputValueError(
+                "the sample-rate check needs both dt (the control period) and radius (of the initial states)"
+            )
         over = tuple(explicit_overshoot(out, dt, radius, x2_radius=x2_radius, z0_radius=z0_radius))
         if over:
             import warnings
 
             from ._checks import FTSCWarning
-            warnings.warn(f"explicit Euler at dt = {dt:g} s overshoots on the ball R = {radius:g}: "
-                          + "; ".join(o.text(dt) for o in over)
-                          + ". Use discretization='implicit' (no overshoot at any dt) or a smaller dt.",
-                          FTSCWarning, stacklevel=2)
-    return Design(params=out, deadline=D, T_c=out.controller_bound().T_c, T_ob=T_ob,
-                  controller_scale=kappa, observer_scale=s_obs, dt=None if dt is None else float(dt),
-                  radius=None if radius is None else float(radius), overshoot=over)
+
+            warnings.warn(
+                f"explicit Euler at dt = {dt:g} s overshoots on the ball R = {radius:g}: "
+                + "; ".join(o.text(dt) for o in over)
+                + ". Use discretization='implicit' (no overshoot at any dt) or a smaller dt.",
+                FTSCWarning,
+                stacklevel=2,
+            )
+    return Design(
+        params=out,
+        deadline=D,
+        T_c=out.controller_bound().T_c,
+        T_ob=T_ob,
+        controller_scale=kappa,
+        observer_scale=s_obs,
+        dt=None if dt is None else float(dt),
+        radius=None if radius is None else float(radius),
+        overshoot=over,
+    )

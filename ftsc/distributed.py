@@ -28,9 +28,9 @@ from ._checks import InputValueError
 __all__ = ["map_chunks", "require_distributed", "SchedulerError", "parse_address", "probe_scheduler"]
 
 INSTALL_HINT = "the Dask backend needs dask.distributed: pip install 'ftsc[distributed]'"
-CONNECT_TIMEOUT_S = 5.0     # TCP connect
+CONNECT_TIMEOUT_S = 5.0  # TCP connect
 HANDSHAKE_TIMEOUT_S = 10.0  # the scheduler's first bytes after accept
-_MAX_FRAME = 64 << 20       # a plausible length of the scheduler's first message
+_MAX_FRAME = 64 << 20  # a plausible length of the scheduler's first message
 
 
 class SchedulerError(InputValueError):
@@ -52,8 +52,9 @@ def parse_address(address: str) -> tuple[str, int]:
     text = address.strip()
     url = urlsplit(text if "://" in text else f"tcp://{text}")
     if url.scheme != "tcp":
-        raise SchedulerError(f"--scheduler {address!r}: only tcp://HOST:PORT addresses are supported "
-                             f"(got scheme {url.scheme!r})")
+        raise SchedulerError(
+            f"--scheduler {address!r}: only tcp://HOST:PORT addresses are supported (got scheme {url.scheme!r})"
+        )
     try:
         port = url.port
     except ValueError:
@@ -76,9 +77,10 @@ def probe_scheduler(host: str, port: int, *, connect_timeout=None, handshake_tim
     handshake_timeout = HANDSHAKE_TIMEOUT_S if handshake_timeout is None else handshake_timeout
     try:
         sock = socket.create_connection((host, port), timeout=connect_timeout)
-    except socket.timeout:
-        raise SchedulerError(f"cannot reach the Dask scheduler at {where}: no answer to the TCP connect within "
-                             f"{connect_timeout:g} s") from None
+    except TimeoutError:
+        raise SchedulerError(
+            f"cannot reach the Dask scheduler at {where}: no answer to the TCP connect within {connect_timeout:g} s"
+        ) from None
     except OSError as e:
         raise SchedulerError(f"cannot reach the Dask scheduler at {where}: {e.strerror or e}") from None
     with contextlib.closing(sock):
@@ -88,12 +90,15 @@ def probe_scheduler(host: str, port: int, *, connect_timeout=None, handshake_tim
             while len(head) < 8:
                 part = sock.recv(8 - len(head))
                 if not part:
-                    raise SchedulerError(f"{where} closed the connection without a Dask handshake: "
-                                         "not a Dask scheduler")
+                    raise SchedulerError(
+                        f"{where} closed the connection without a Dask handshake: not a Dask scheduler"
+                    )
                 head += part
-        except socket.timeout:
-            raise SchedulerError(f"{where} accepted the connection but sent no Dask handshake within "
-                                 f"{handshake_timeout:g} s: it is not a Dask scheduler (or it is stuck)") from None
+        except TimeoutError:
+            raise SchedulerError(
+                f"{where} accepted the connection but sent no Dask handshake within "
+                f"{handshake_timeout:g} s: it is not a Dask scheduler (or it is stuck)"
+            ) from None
         except OSError as e:
             raise SchedulerError(f"{where}: the connection failed during the handshake: {e.strerror or e}") from None
     (length,) = struct.unpack("<Q", head)
@@ -111,6 +116,7 @@ def _infrastructure_errors(distributed):
     errs = [OSError, TimeoutError, asyncio.TimeoutError, asyncio.CancelledError, concurrent.futures.CancelledError]
     try:
         from distributed.scheduler import KilledWorker
+
         errs.append(KilledWorker)
     except ImportError:  # pragma: no cover - older distributed
         pass
@@ -120,8 +126,10 @@ def _infrastructure_errors(distributed):
 @contextlib.contextmanager
 def _quiet_dask():
     """Dask logs a lost scheduler as tracebacks; the run reports it in one line instead."""
-    loggers = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.core",
-                                              "distributed.comm", "tornado", "asyncio")]
+    loggers = [
+        logging.getLogger(n)
+        for n in ("distributed", "distributed.client", "distributed.core", "distributed.comm", "tornado", "asyncio")
+    ]
     levels = [lg.level for lg in loggers]
     for lg in loggers:
         lg.setLevel(logging.CRITICAL)
@@ -154,15 +162,25 @@ def map_chunks(scheduler: str, spec: dict, chunks, finished, plant, controller) 
     with _quiet_dask():
         try:
             if local:
-                cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                                   dashboard_address=None)
+                cluster = distributed.LocalCluster(
+                    n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+                )
                 client = distributed.Client(cluster, timeout="30s")
             else:
                 client = distributed.Client(scheduler, timeout="20s")
             futures = {}
             for c, start, size in chunks:
-                fut = client.submit(run_chunk, spec, start, size, plant, controller, 1,
-                                    key=f"ftsc-chunk-{spec['seed']}-{c}-{start}", pure=False)
+                fut = client.submit(
+                    run_chunk,
+                    spec,
+                    start,
+                    size,
+                    plant,
+                    controller,
+                    1,
+                    key=f"ftsc-chunk-{spec['seed']}-{c}-{start}",
+                    pure=False,
+                )
                 futures[fut] = c
             for fut in distributed.as_completed(list(futures)):
                 finished(futures[fut], fut.result())
@@ -171,7 +189,8 @@ def map_chunks(scheduler: str, spec: dict, chunks, finished, plant, controller) 
             text = str(e).strip().splitlines()[0] if str(e).strip() else ""
             raise SchedulerError(
                 f"the Dask run at {scheduler} failed ({type(e).__name__}: {text}); {done} of {total} chunks "
-                "finished in this run and are kept if --out was given: rerun the same command to resume") from None
+                "finished in this run and are kept if --out was given: rerun the same command to resume"
+            ) from None
         finally:
             for obj in (client, cluster):
                 if obj is not None:

@@ -47,7 +47,7 @@ def _halley(y, lr, la, lb, p, g, maxit):
         a1 = y - lr
         ap = la + p * y - lr
         ag = lb + g * y - lr
-        u1 = math.exp(a1) if a1 > -40.0 else 0.0     # a term below e^-40 of r changes nothing
+        u1 = math.exp(a1) if a1 > -40.0 else 0.0  # a term below e^-40 of r changes nothing
         up = math.exp(ap) if ap > -40.0 else 0.0
         ug = math.exp(ag) if ag > -40.0 else 0.0
         G = u1 + up + ug - 1.0
@@ -203,4 +203,3 @@ def explicit_overshoot_radius(h, alpha, beta, p, g) -> tuple[float, float]:
     r_lo = math.exp(brentq(q, lo, lr_star, xtol=1e-14))
     r_hi = math.exp(brentq(q, lr_star, hi, xtol=1e-14))
     return r_lo, r_hi
-

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from ._checks import InputTypeError, InputValueError
+from ._checks import InputValueError
 
 __all__ = [
     "settling_times",
@@ -170,10 +170,13 @@ def summarize(result, tol=1e-4, rel=1e-3, observer_tol=1e-2) -> dict:
     if not result.success:
         st = np.full(result.n, np.nan)
         rst = np.full(result.n, np.nan)
+
     def lst(a):
         return [None if np.isnan(v) else float(v) for v in a]
+
     def num(v):
         return None if not np.isfinite(v) else float(v)
+
     return {
         "status": str(result.status),
         "message": result.message,
@@ -215,5 +218,8 @@ def chattering(result) -> dict:
     du = np.linalg.norm(np.diff(result.u, axis=0), axis=1)
     half = t[1:] > t[0] + 0.5 * T
     tail = t >= t[0] + 0.9 * T
-    return {"chattering_index": float(du.sum() / T), "chattering_index_second_half": float(du[half].sum() / (0.5 * T)),
-            "steady_state_max_x1": float(np.linalg.norm(result.x1[tail], axis=1).max())}
+    return {
+        "chattering_index": float(du.sum() / T),
+        "chattering_index_second_half": float(du[half].sum() / (0.5 * T)),
+        "steady_state_max_x1": float(np.linalg.norm(result.x1[tail], axis=1).max()),
+    }

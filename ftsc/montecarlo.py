@@ -39,8 +39,14 @@ from .metrics import observer_tolerance
 from .params import FTSCParams
 from .plants import AffinePlant
 
-__all__ = ["sample_initial_states", "run_montecarlo", "MonteCarloResult", "radius_sweep", "plot_histogram",
-           "plot_sweep"]
+__all__ = [
+    "sample_initial_states",
+    "run_montecarlo",
+    "MonteCarloResult",
+    "radius_sweep",
+    "plot_histogram",
+    "plot_sweep",
+]
 
 
 def _ball(rng, n, radius, sphere):
@@ -50,8 +56,9 @@ def _ball(rng, n, radius, sphere):
     return r * d
 
 
-def sample_initial_states(n_traj, radius, *, n, seed=0, start=0, sphere=False, x2_radius=None, z0_radius=0.0,
-                          sigma=0.0, delta0=None):
+def sample_initial_states(
+    n_traj, radius, *, n, seed=0, start=0, sphere=False, x2_radius=None, z0_radius=0.0, sigma=0.0, delta0=None
+):
     """Initial states of trajectories ``start .. start + n_traj - 1``: (x1, x2, z0, z1), each (n_traj, n).
 
     ``z0 = x2 + e0`` with ||e0|| <= ``z0_radius``; ``z1 = Delta(0) + e1`` with
@@ -110,9 +117,15 @@ class MonteCarloResult:
 
     def _entry(self, i):
         st = self.settling_time[i]
-        return {"index": int(i), "x1_0": self.x1_0[i].tolist(), "x2_0": self.x2_0[i].tolist(),
-                "z0_0": self.z0_0[i].tolist(), "z1_0": self.z1_0[i].tolist(), "status": str(self.status[i]),
-                "settling_time": None if not np.isfinite(st) else float(st)}
+        return {
+            "index": int(i),
+            "x1_0": self.x1_0[i].tolist(),
+            "x2_0": self.x2_0[i].tolist(),
+            "z0_0": self.z0_0[i].tolist(),
+            "z1_0": self.z1_0[i].tolist(),
+            "status": str(self.status[i]),
+            "settling_time": None if not np.isfinite(st) else float(st),
+        }
 
     def violations(self) -> list[dict]:
         """Trajectories that ran to T but did not settle by the bound (settled later, or not by T)."""
@@ -159,7 +172,8 @@ class MonteCarloResult:
             "stopped_list": stopped[:100],
             "failures": len(viol) + len(stopped),
             "max_sync_spread": float(np.nanmax(self.settling_times.max(1) - self.settling_times.min(1)))
-            if fin.size else None,
+            if fin.size
+            else None,
             "max_observer_settling_time": float(ot_fin.max()) if ot_fin.size else None,
             "observer_not_settled": int(np.sum(~np.isfinite(ot))),
             "observer_late": int(np.sum(ot_fin > self.T_ob)) if np.isfinite(self.T_ob) else None,
@@ -191,8 +205,10 @@ class _Progress:
         new = done - self.base
         rate = new / el if el > 0 and new > 0 else float("nan")
         eta = (self.total - done) / rate if rate > 0 else float("nan")
-        line = (f"{self.label}: chunk {chunks_done}/{self.chunks}, {done}/{self.total} trajectories, "
-                f"{rate:.0f}/s, ETA {eta:.0f} s")
+        line = (
+            f"{self.label}: chunk {chunks_done}/{self.chunks}, {done}/{self.total} trajectories, "
+            f"{rate:.0f}/s, ETA {eta:.0f} s"
+        )
         if self.tty:
             self.stream.write(f"\r{line}   " + ("\n" if done >= self.total else ""))
         else:  # a log file or a pipe: one line per chunk
@@ -206,22 +222,44 @@ def _array_digest(a) -> str:
 
 def loop_identity(plant: AffinePlant, controller: Controller) -> dict:
     """JSON-able identity of a plant and a controller, for a run's manifest."""
+
     def fid(f):
         py = getattr(f, "py_func", f)
         ident = _function_identity(f)
         return f"{getattr(py, '__module__', '?')}.{getattr(py, '__qualname__', '?')}#{(ident or 'nosource')[:16]}"
-    return {"plant": plant.name, "n": plant.n, "f0": fid(plant.f0), "G0": fid(plant.G0),
-            "disturbance": fid(plant.disturbance), "f0_params": _array_digest(plant.f0_params),
-            "G0_params": _array_digest(plant.G0_params), "disturbance_params": _array_digest(plant.disturbance_params),
-            "G0_constant": plant.G0_constant, "controller": controller.name, "law": fid(controller.law),
-            "controller_constants": controller.cp.tolist()}
+
+    return {
+        "plant": plant.name,
+        "n": plant.n,
+        "f0": fid(plant.f0),
+        "G0": fid(plant.G0),
+        "disturbance": fid(plant.disturbance),
+        "f0_params": _array_digest(plant.f0_params),
+        "G0_params": _array_digest(plant.G0_params),
+        "disturbance_params": _array_digest(plant.disturbance_params),
+        "G0_constant": plant.G0_constant,
+        "controller": controller.name,
+        "law": fid(controller.law),
+        "controller_constants": controller.cp.tolist(),
+    }
 
 
 def _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radius, z0_radius, tol, chunk):
-    return {"n": n, "radius": radius, "params": params.to_flat(), "T": T, "dt": dt, "seed": seed,
-            "sphere": bool(sphere), "x2_radius": radius if x2_radius is None else float(x2_radius),
-            "z0_radius": radius if z0_radius is None else float(z0_radius), "tol": tol, "chunk": chunk,
-            "loop": loop_identity(plant, controller), "ftsc_sampling": 2}
+    return {
+        "n": n,
+        "radius": radius,
+        "params": params.to_flat(),
+        "T": T,
+        "dt": dt,
+        "seed": seed,
+        "sphere": bool(sphere),
+        "x2_radius": radius if x2_radius is None else float(x2_radius),
+        "z0_radius": radius if z0_radius is None else float(z0_radius),
+        "tol": tol,
+        "chunk": chunk,
+        "loop": loop_identity(plant, controller),
+        "ftsc_sampling": 2,
+    }
 
 
 #: the sampled-data options a run's manifest leaves out when they have these values
@@ -239,20 +277,47 @@ def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Co
     worker thread, so a worker with k threads runs k chunks at once without oversubscribing).
     """
     params = FTSCParams.from_flat(**spec["params"])
-    X1, X2, Z0, Z1 = sample_initial_states(m, spec["radius"], n=plant.n, seed=spec["seed"], start=start,
-                                           sphere=spec["sphere"], x2_radius=spec["x2_radius"],
-                                           z0_radius=spec["z0_radius"], sigma=params.disturbance.sigma,
-                                           delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2))
+    X1, X2, Z0, Z1 = sample_initial_states(
+        m,
+        spec["radius"],
+        n=plant.n,
+        seed=spec["seed"],
+        start=start,
+        sphere=spec["sphere"],
+        x2_radius=spec["x2_radius"],
+        z0_radius=spec["z0_radius"],
+        sigma=params.disturbance.sigma,
+        delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2),
+    )
     obs_tol = observer_tolerance(params.observer.k3, spec["dt"], n=plant.n)
-    br = simulate_batch(plant, controller, params.observer, X1, X2, z0_0=Z0, z1_0=Z1,
-                        T=spec["T"], dt=spec["dt"], tol=spec["tol"], observer_tol=obs_tol, threads=threads,
-                        vectorized=KERNELS[spec.get("kernel", "auto")],
-                        **{k: spec.get(k, v) for k, v in SAMPLING_DEFAULTS.items()})
+    br = simulate_batch(
+        plant,
+        controller,
+        params.observer,
+        X1,
+        X2,
+        z0_0=Z0,
+        z1_0=Z1,
+        T=spec["T"],
+        dt=spec["dt"],
+        tol=spec["tol"],
+        observer_tol=obs_tol,
+        threads=threads,
+        vectorized=KERNELS[spec.get("kernel", "auto")],
+        **{k: spec.get(k, v) for k, v in SAMPLING_DEFAULTS.items()},
+    )
     if np.any(br.status == Status.INTERRUPTED):
         raise KeyboardInterrupt
-    return {"x1_0": X1, "x2_0": X2, "z0_0": Z0, "z1_0": Z1, "settling_times": br.settling_times,
-            "observer_settling_time": br.observer_settling_time, "energy": br.energy,
-            "status": br.status.astype("U16")}
+    return {
+        "x1_0": X1,
+        "x2_0": X2,
+        "z0_0": Z0,
+        "z1_0": Z1,
+        "settling_times": br.settling_times,
+        "observer_settling_time": br.observer_settling_time,
+        "energy": br.energy,
+        "status": br.status.astype("U16"),
+    }
 
 
 def _resolve_controller(controller, params: FTSCParams):
@@ -268,15 +333,37 @@ def _resolve_controller(controller, params: FTSCParams):
             raise InputValueError(
                 f"controller {controller.name!r} has gains other than params ({controller.manifold!r}, "
                 f"{controller.reaching!r}): T_c (37) of params would not be its bound; build it with "
-                f"{type(controller).__name__}.from_params(params)")
+                f"{type(controller).__name__}.from_params(params)"
+            )
         return controller, True
     return controller, False
 
 
-def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, radius: float, *, T=10.0, dt=1e-4,
-                   seed=0, sphere=False, x2_radius=None, z0_radius=None, tol=1e-4, bound=None, chunk=1000,
-                   progress=sys.stderr, out=None, scheduler=None, wait=False, method="euler",
-                   discretization="explicit", substeps=1, kernel="auto") -> MonteCarloResult:
+def run_montecarlo(
+    plant: AffinePlant,
+    controller,
+    params: FTSCParams,
+    n: int,
+    radius: float,
+    *,
+    T=10.0,
+    dt=1e-4,
+    seed=0,
+    sphere=False,
+    x2_radius=None,
+    z0_radius=None,
+    tol=1e-4,
+    bound=None,
+    chunk=1000,
+    progress=sys.stderr,
+    out=None,
+    scheduler=None,
+    wait=False,
+    method="euler",
+    discretization="explicit",
+    substeps=1,
+    kernel="auto",
+) -> MonteCarloResult:
     """Certify a settling-time bound for ``plant`` and ``controller`` over ``n`` random initial states.
 
     Parameters
@@ -340,35 +427,46 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
     if z0_radius is not None:
         C.nonnegative_number("z0_radius", z0_radius)
     if not paper_law and bound is None:
-        raise InputValueError(f"controller {controller.name!r} has a law of its own: give the bound to certify "
-                              "(bound=...), T_c (37) is the bound of the paper's controllers")
+        raise InputValueError(
+            f"controller {controller.name!r} has a law of its own: give the bound to certify "
+            "(bound=...), T_c (37) is the bound of the paper's controllers"
+        )
     if scheduler is not None and scheduler != "local":
         from .distributed import parse_address
+
         parse_address(scheduler)
     wait = C.boolean("wait", wait)
     from ._kernel import DISCRETIZATIONS, METHODS
+
     C.choice("method", method, tuple(METHODS))
     C.choice("discretization", discretization, DISCRETIZATIONS)
     substeps = C.integer("substeps", substeps, lo=1, hi=10**6)
     C.choice("kernel", kernel, tuple(KERNELS))
     n_dim = plant.n
-    C.check_memory(n * (8.0 * (5 * n_dim + 2) + 64), f"the results of n = {n:,} trajectories",
-                   "split the run into several smaller ones (e.g. with other seeds)")
+    C.check_memory(
+        n * (8.0 * (5 * n_dim + 2) + 64),
+        f"the results of n = {n:,} trajectories",
+        "split the run into several smaller ones (e.g. with other seeds)",
+    )
     cb, cl = params.controller_bound(), params.classical_controller_bound()
     bound = cb.T_c if bound is None else C.positive_number("bound", bound)
     if T < bound:
-        raise InputValueError(f"T = {T:g} s is shorter than the bound {bound:.6g} s: a trajectory that settles "
-                              "between T and the bound could not be told from one that never settles; "
-                              f"use T >= {math.ceil(bound * 10) / 10:g}")
+        raise InputValueError(
+            f"T = {T:g} s is shorter than the bound {bound:.6g} s: a trajectory that settles "
+            "between T and the bound could not be told from one that never settles; "
+            f"use T >= {math.ceil(bound * 10) / 10:g}"
+        )
     spec = _run_spec(plant, controller, n, radius, params, T, dt, seed, sphere, x2_radius, z0_radius, tol, chunk)
-    if (method, discretization, substeps) != tuple(SAMPLING_DEFAULTS.values()):   # older manifests stay valid
+    if (method, discretization, substeps) != tuple(SAMPLING_DEFAULTS.values()):  # older manifests stay valid
         spec.update(method=method, discretization=discretization, substeps=substeps)
     if kernel != "auto":
         spec["kernel"] = kernel
     from ._kernel import Kernel
     from .observer import estimator_gains
-    why_not = Kernel(plant, controller, estimator_gains(params.observer), method, discretization=discretization,
-                     substeps=substeps).vector_reason()
+
+    why_not = Kernel(
+        plant, controller, estimator_gains(params.observer), method, discretization=discretization, substeps=substeps
+    ).vector_reason()
     if kernel == "vector" and why_not:
         raise InputValueError(f"kernel='vector', but the vectorized batch kernel cannot run this loop: {why_not}")
     ran = "scalar" if kernel == "scalar" else ("vector" if why_not is None else f"scalar ({why_not})")
@@ -377,13 +475,24 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
     label = f"monte carlo ({controller.name}, R = {radius:g})"
     prog = _Progress(n, len(starts), progress, label)
     # check the plant and the law once, here, before any chunk is scheduled
-    X1, X2, Z0, Z1 = sample_initial_states(1, radius, n=plant.n, seed=seed, sphere=sphere, x2_radius=x2_radius,
-                                           z0_radius=spec["z0_radius"], sigma=params.disturbance.sigma,
-                                           delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2))
+    X1, X2, Z0, Z1 = sample_initial_states(
+        1,
+        radius,
+        n=plant.n,
+        seed=seed,
+        sphere=sphere,
+        x2_radius=x2_radius,
+        z0_radius=spec["z0_radius"],
+        sigma=params.disturbance.sigma,
+        delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2),
+    )
     plant.check(X1[0], X2[0], 0.0)
     controller.check(X1[0], X2[0], Z1[0], plant.eval_f0(X1[0], X2[0], 0.0))
-    store = (ChunkStore(out, spec, sizes=sizes, note=prog.note, wait=wait, defaults=SAMPLING_DEFAULTS)
-             if out is not None else None)
+    store = (
+        ChunkStore(out, spec, sizes=sizes, note=prog.note, wait=wait, defaults=SAMPLING_DEFAULTS)
+        if out is not None
+        else None
+    )
     results: dict[int, dict] = {}
     if store is not None:
         for c in range(len(starts)):
@@ -405,6 +514,7 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
                 finished(c, run_chunk(spec, starts[c], sizes[c], plant, controller))
         else:
             from .distributed import map_chunks
+
             map_chunks(scheduler, spec, [(c, starts[c], sizes[c]) for c in pending], finished, plant, controller)
     finally:
         if store is not None:
@@ -414,16 +524,33 @@ def run_montecarlo(plant: AffinePlant, controller, params: FTSCParams, n: int, r
     def cat(k):
         return np.concatenate([p[k] for p in parts])
 
-    settings = dict(spec, controller=controller.name, plant=plant.name,
-                    observer_tol=observer_tolerance(params.observer.k3, dt, n=plant.n),
-                    sigma=params.disturbance.sigma, chunks=len(starts), chunks_reused=len(starts) - len(pending),
-                    kernel=ran)
-    return MonteCarloResult(x1_0=cat("x1_0"), x2_0=cat("x2_0"), z0_0=cat("z0_0"), z1_0=cat("z1_0"),
-                            settling_times=cat("settling_times"),
-                            observer_settling_time=cat("observer_settling_time"),
-                            energy=cat("energy"), status=cat("status"),
-                            bound=bound, T_c=cb.T_c, T_c_classical=cl.T_c, T_ob=cb.T_ob, settings=settings,
-                            gamma_c1=cb.gamma_c1, gamma_c2=cb.gamma_c2)
+    settings = dict(
+        spec,
+        controller=controller.name,
+        plant=plant.name,
+        observer_tol=observer_tolerance(params.observer.k3, dt, n=plant.n),
+        sigma=params.disturbance.sigma,
+        chunks=len(starts),
+        chunks_reused=len(starts) - len(pending),
+        kernel=ran,
+    )
+    return MonteCarloResult(
+        x1_0=cat("x1_0"),
+        x2_0=cat("x2_0"),
+        z0_0=cat("z0_0"),
+        z1_0=cat("z1_0"),
+        settling_times=cat("settling_times"),
+        observer_settling_time=cat("observer_settling_time"),
+        energy=cat("energy"),
+        status=cat("status"),
+        bound=bound,
+        T_c=cb.T_c,
+        T_c_classical=cl.T_c,
+        T_ob=cb.T_ob,
+        settings=settings,
+        gamma_c1=cb.gamma_c1,
+        gamma_c2=cb.gamma_c2,
+    )
 
 
 def radius_sweep(plant, controller, params, radii, n, out=None, **kw) -> list[dict]:
@@ -437,9 +564,25 @@ def radius_sweep(plant, controller, params, radii, n, out=None, **kw) -> list[di
     for R in radii:
         res = run_montecarlo(plant, controller, params, n, R, out=None if out is None else Path(out) / f"R{R:g}", **kw)
         s = res.summary()
-        rows.append({"radius": float(R), **{k: s[k] for k in ("max_settling_time", "tightness", "violations",
-                                                               "diverged", "failures", "T_c", "T_c_classical",
-                                                               "gamma_c1", "gamma_c2")}})
+        rows.append(
+            {
+                "radius": float(R),
+                **{
+                    k: s[k]
+                    for k in (
+                        "max_settling_time",
+                        "tightness",
+                        "violations",
+                        "diverged",
+                        "failures",
+                        "T_c",
+                        "T_c_classical",
+                        "gamma_c1",
+                        "gamma_c2",
+                    )
+                },
+            }
+        )
     return rows
 
 
@@ -458,14 +601,20 @@ def plot_histogram(res: MonteCarloResult):
     if st.size:
         lo, hi = float(st.min()), float(st.max())
         pad = max(0.05 * (hi - lo), 0.01)
-        ax.hist(st, bins=60, range=(lo - pad, hi + pad), color="tab:blue", alpha=0.8,
-                label=f"{len(st)} trajectories")
+        ax.hist(st, bins=60, range=(lo - pad, hi + pad), color="tab:blue", alpha=0.8, label=f"{len(st)} trajectories")
         ax.axvline(hi, color="k", ls=":", label=f"max observed {hi:.3f} s")
         ax.set_xlim(lo - pad, hi + 4 * pad)
-        ax.text(0.02, 0.80, f"bounds, off the axis to the right:\n$T_c$ (37) = {res.T_c:.3f} s, "
-                f"$\\bar T_c$ (50) = {res.T_c_classical:.3f} s\nmax observed / $T_c$ = {hi / res.T_c:.3f}",
-                transform=ax.transAxes, ha="left", va="top", fontsize=8,
-                bbox=dict(boxstyle="round", fc="white", ec="0.7"))
+        ax.text(
+            0.02,
+            0.80,
+            f"bounds, off the axis to the right:\n$T_c$ (37) = {res.T_c:.3f} s, "
+            f"$\\bar T_c$ (50) = {res.T_c_classical:.3f} s\nmax observed / $T_c$ = {hi / res.T_c:.3f}",
+            transform=ax.transAxes,
+            ha="left",
+            va="top",
+            fontsize=8,
+            bbox=dict(boxstyle="round", fc="white", ec="0.7"),
+        )
         ax.set_yscale("log")
     ax.set_xlabel(f"settling time at tol {s['tol']:g} (s)")
     ax.set_ylabel("count (log scale)")
@@ -483,8 +632,9 @@ def plot_sweep(rows):
     fig, ax = plt.subplots(figsize=(9, 4.5), constrained_layout=True)
     ax.semilogx(R, worst, "o-", label="worst observed settling time")
     ax.axhline(rows[0]["T_c"], color="k", ls="--", label=f"$T_c$ (37) = {rows[0]['T_c']:.3f} s")
-    ax.axhline(rows[0]["T_c_classical"], color="k", ls="-.",
-               label=r"$\bar T_c$ (50) = " + f"{rows[0]['T_c_classical']:.3f} s")
+    ax.axhline(
+        rows[0]["T_c_classical"], color="k", ls="-.", label=r"$\bar T_c$ (50) = " + f"{rows[0]['T_c_classical']:.3f} s"
+    )
     g1, g2 = rows[0]["gamma_c1"], rows[0]["gamma_c2"]
     ax.axhline(g1 + g2, color="tab:purple", ls=":", label=r"$\gamma_{c1}+\gamma_{c2}$" + f" = {g1 + g2:.3f} s")
     ax.axhline(g1, color="tab:gray", ls=":", label=r"$\gamma_{c1}$ (sliding stage, Lemma 3)" + f" = {g1:.3f} s")

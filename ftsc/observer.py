@@ -64,8 +64,8 @@ def _observer_component(e, z1, known, k1, k2, k3, lam):
     ae = abs(e)
     if ae == 0.0:
         return known + z1, 0.0
-    sq = math.sqrt(ae)                  # sig_c^(1/2)
-    pl = math.exp(lam * math.log(ae))   # |e|^lam (exp/log: cheaper than pow here)
+    sq = math.sqrt(ae)  # sig_c^(1/2)
+    pl = math.exp(lam * math.log(ae))  # |e|^lam (exp/log: cheaper than pow here)
     if e < 0.0:
         return k1 * sq + k2 * pl + known + z1, k3
     return -k1 * sq - k2 * pl + known + z1, -k3
@@ -131,8 +131,10 @@ def observer_rhs(z0, z1, x2, known, gains: ObserverGains):
     """
     from ._checks import real
 
-    arrs = [np.ascontiguousarray(real(nm, a), dtype=float) for nm, a in zip(("z0", "z1", "x2", "known"),
-                                                                          (z0, z1, x2, known))]
+    arrs = [
+        np.ascontiguousarray(real(nm, a), dtype=float)
+        for nm, a in zip(("z0", "z1", "x2", "known"), (z0, z1, x2, known))
+    ]
     n = arrs[0].shape
     for name, a in zip(("z0", "z1", "x2", "known"), arrs):
         if a.ndim != 1 or a.shape != n:

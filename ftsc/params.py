@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from . import _checks as C
-from ._checks import InputTypeError, InputValueError
 from . import bounds
+from ._checks import InputTypeError, InputValueError
 from .bounds import check_observer_conditions
 
 __all__ = [
@@ -109,8 +109,10 @@ class SlidingManifold:
         C.positive("eps", self.eps, "switching radius of (29)")
 
     def __repr__(self) -> str:
-        return (f"SlidingManifold(alpha1={self.alpha1:.6g}, beta1={self.beta1:.6g}, p1={self.p1:.6g}, "
-                f"g1={self.g1:.6g}, eps={self.eps:.6g})")
+        return (
+            f"SlidingManifold(alpha1={self.alpha1:.6g}, beta1={self.beta1:.6g}, p1={self.p1:.6g}, "
+            f"g1={self.g1:.6g}, eps={self.eps:.6g})"
+        )
 
 
 @dataclass(frozen=True)
@@ -157,10 +159,21 @@ class DisturbanceBounds:
 
 #: flag / keyword names, after the paper's symbols, and the part that holds each.
 FLAT_NAMES = {
-    "k1": "observer", "k2": "observer", "k3": "observer", "lam": "observer",
-    "alpha1": "manifold", "beta1": "manifold", "p1": "manifold", "g1": "manifold", "eps": "manifold",
-    "alpha2": "reaching", "beta2": "reaching", "p2": "reaching", "g2": "reaching",
-    "sigma": "disturbance", "delta": "disturbance",
+    "k1": "observer",
+    "k2": "observer",
+    "k3": "observer",
+    "lam": "observer",
+    "alpha1": "manifold",
+    "beta1": "manifold",
+    "p1": "manifold",
+    "g1": "manifold",
+    "eps": "manifold",
+    "alpha2": "reaching",
+    "beta2": "reaching",
+    "p2": "reaching",
+    "g2": "reaching",
+    "sigma": "disturbance",
+    "delta": "disturbance",
 }
 
 
@@ -178,16 +191,24 @@ class FTSCParams:
     disturbance: DisturbanceBounds
 
     def __post_init__(self):
-        for f, cls in (("observer", ObserverGains), ("manifold", SlidingManifold),
-                       ("reaching", ReachingLaw), ("disturbance", DisturbanceBounds)):
+        for f, cls in (
+            ("observer", ObserverGains),
+            ("manifold", SlidingManifold),
+            ("reaching", ReachingLaw),
+            ("disturbance", DisturbanceBounds),
+        ):
             if not isinstance(getattr(self, f), cls):
                 raise InputTypeError(f"{f} must be a {cls.__name__}, got {type(getattr(self, f)).__name__}")
         check_observer_conditions(self.observer.k1, self.observer.k3, self.disturbance.delta)
 
     def __repr__(self) -> str:
         f = self.to_flat()
-        groups = [("observer", ("k1", "k2", "k3", "lam")), ("manifold", ("alpha1", "beta1", "p1", "g1", "eps")),
-                  ("reaching", ("alpha2", "beta2", "p2", "g2")), ("Assumption 1", ("sigma", "delta"))]
+        groups = [
+            ("observer", ("k1", "k2", "k3", "lam")),
+            ("manifold", ("alpha1", "beta1", "p1", "g1", "eps")),
+            ("reaching", ("alpha2", "beta2", "p2", "g2")),
+            ("Assumption 1", ("sigma", "delta")),
+        ]
         body = "; ".join(f"{g}: " + ", ".join(f"{k}={f[k]:.6g}" for k in ks) for g, ks in groups)
         return f"FTSCParams({body})"
 
@@ -199,15 +220,17 @@ class FTSCParams:
         return out
 
     @classmethod
-    def from_flat(cls, **values) -> "FTSCParams":
+    def from_flat(cls, **values) -> FTSCParams:
         unknown = set(values) - set(FLAT_NAMES)
         if unknown:
             raise InputTypeError(f"unknown parameter(s): {', '.join(sorted(unknown))}; known: {', '.join(FLAT_NAMES)}")
         missing = [k for k in FLAT_NAMES if k not in values]
         if missing:
-            raise InputTypeError(f"missing parameter(s): {', '.join(missing)} (every one of {', '.join(FLAT_NAMES)} "
-                                 "is needed; start from table2() and use .replace(...) to change some)")
-        parts = {"observer": {}, "manifold": {}, "reaching": {}, "disturbance": {}}
+            raise InputTypeError(
+                f"missing parameter(s): {', '.join(missing)} (every one of {', '.join(FLAT_NAMES)} "
+                "is needed; start from table2() and use .replace(...) to change some)"
+            )
+        parts: dict[str, dict[str, float]] = {"observer": {}, "manifold": {}, "reaching": {}, "disturbance": {}}
         for name, v in values.items():
             parts[FLAT_NAMES[name]][name] = v
         return cls(
@@ -217,7 +240,7 @@ class FTSCParams:
             disturbance=DisturbanceBounds(**parts["disturbance"]),
         )
 
-    def replace(self, **overrides) -> "FTSCParams":
+    def replace(self, **overrides) -> FTSCParams:
         flat = self.to_flat()
         unknown = set(overrides) - set(FLAT_NAMES)
         if unknown:
@@ -246,7 +269,8 @@ class FTSCParams:
             raise InputValueError(
                 f"plant {plant.name!r} declares sup||dDelta/dt|| = {db:.6g}, above delta = "
                 f"{self.disturbance.delta:.6g} of the parameters: T_ob (14) and T_c (37) assume "
-                "||dDelta/dt|| <= delta (Assumption 1); raise delta (with k3 > delta and k1 > M h, condition (16))")
+                "||dDelta/dt|| <= delta (Assumption 1); raise delta (with k3 > delta and k1 > M h, condition (16))"
+            )
 
     def _kw(self, *parts):
         flat = self.to_flat()
@@ -260,7 +284,9 @@ def table2(sigma: float = TABLE2_SIGMA) -> FTSCParams:
     given by the paper, and defaults to :data:`TABLE2_SIGMA`, the value for which
     (49) and (50) give the printed 9.3019 s and 19.2464 s.
     """
-    return FTSCParams(observer=ObserverGains(k1=10.0, k2=50.0, k3=20.0, lam=11.0 / 9.0),
-                      manifold=SlidingManifold(alpha1=1.0, beta1=0.2, p1=7.0 / 13.0, g1=15.0 / 9.0, eps=1e-4),
-                      reaching=ReachingLaw(alpha2=5.0, beta2=0.2, p2=7.0 / 13.0, g2=15.0 / 9.0),
-                      disturbance=DisturbanceBounds(sigma=sigma, delta=0.657))
+    return FTSCParams(
+        observer=ObserverGains(k1=10.0, k2=50.0, k3=20.0, lam=11.0 / 9.0),
+        manifold=SlidingManifold(alpha1=1.0, beta1=0.2, p1=7.0 / 13.0, g1=15.0 / 9.0, eps=1e-4),
+        reaching=ReachingLaw(alpha2=5.0, beta2=0.2, p2=7.0 / 13.0, g2=15.0 / 9.0),
+        disturbance=DisturbanceBounds(sigma=sigma, delta=0.657),
+    )

@@ -93,8 +93,12 @@ BUILTIN_G0 = {_const_G0: 0}
 BUILTIN_DIST = {_sinusoid: 0}
 
 #: number of parameters each built-in reads, for a plant of dimension n
-_BUILTIN_PARAMS = {_diag_f0: lambda n: 3 * n, _linear_f0: lambda n: 2 * n * n + n,
-                   _const_G0: lambda n: n * n, _sinusoid: lambda n: 4 * n}
+_BUILTIN_PARAMS = {
+    _diag_f0: lambda n: 3 * n,
+    _linear_f0: lambda n: 2 * n * n + n,
+    _const_G0: lambda n: n * n,
+    _sinusoid: lambda n: 4 * n,
+}
 
 
 # ------------------------------------------------------------ disturbance
@@ -147,9 +151,12 @@ class SinusoidalDisturbance:
 
 def table2_disturbance() -> SinusoidalDisturbance:
     """Delta(t) = [2, 3 sin(0.02 pi t), 4 sin(0.05 pi t + pi/2)] of Table 2."""
-    return SinusoidalDisturbance(offset=[2.0, 0.0, 0.0], amplitude=[0.0, 3.0, 4.0],
-                                 omega=[0.0, 0.02 * math.pi, 0.05 * math.pi],
-                                 phase=[0.0, 0.0, math.pi / 2])
+    return SinusoidalDisturbance(
+        offset=np.array([2.0, 0.0, 0.0]),
+        amplitude=np.array([0.0, 3.0, 4.0]),
+        omega=np.array([0.0, 0.02 * math.pi, 0.05 * math.pi]),
+        phase=np.array([0.0, 0.0, math.pi / 2]),
+    )
 
 
 # ------------------------------------------------------------ plant
@@ -218,19 +225,27 @@ class AffinePlant:
                 raise InputTypeError(f"plant {nm} must be callable, got {type(getattr(self, nm)).__name__}")
         nd = _n_params(self.disturbance)
         if nd not in (None, 3, 5):
-            raise InputTypeError(f"plant disturbance must be disturbance(t, p, out) or disturbance(x1, x2, t, p, out), "
-                                 f"writing into out; it takes {nd} arguments")
+            raise InputTypeError(
+                f"plant disturbance must be disturbance(t, p, out) or disturbance(x1, x2, t, p, out), "
+                f"writing into out; it takes {nd} arguments"
+            )
         for nm in ("f0_params", "G0_params", "disturbance_params"):
-            a = C.real(nm, np.atleast_1d(getattr(self, nm)) if not isinstance(getattr(self, nm), (str, bytes))
-                       else getattr(self, nm))
+            a = C.real(
+                nm,
+                np.atleast_1d(getattr(self, nm))
+                if not isinstance(getattr(self, nm), (str, bytes))
+                else getattr(self, nm),
+            )
             if a.ndim != 1:
                 raise InputValueError(f"{nm} must be a 1-D float array, got shape {a.shape}")
             object.__setattr__(self, nm, np.ascontiguousarray(a))
         for fn, nm in ((self.f0, "f0_params"), (self.G0, "G0_params"), (self.disturbance, "disturbance_params")):
             need = _BUILTIN_PARAMS.get(fn)
             if need is not None and getattr(self, nm).shape[0] != need(self.n):
-                raise InputValueError(f"{nm} of the built-in {fn.__name__.lstrip('_')} must have {need(self.n)} "
-                                      f"entries for n = {self.n}, got {getattr(self, nm).shape[0]}")
+                raise InputValueError(
+                    f"{nm} of the built-in {fn.__name__.lstrip('_')} must have {need(self.n)} "
+                    f"entries for n = {self.n}, got {getattr(self, nm).shape[0]}"
+                )
         if self.delta_bound is not None:
             object.__setattr__(self, "delta_bound", C.nonnegative_number("delta_bound", self.delta_bound))
         if not isinstance(self.name, str):
@@ -241,10 +256,13 @@ class AffinePlant:
         def fname(f):
             py = getattr(f, "py_func", f)
             return getattr(py, "__qualname__", type(f).__name__) + (" [njit]" if is_compiled(f) else "")
+
         db = "not declared" if self.delta_bound is None else f"{self.delta_bound:.6g}"
-        return (f"AffinePlant({self.name!r}, n={self.n}, f0={fname(self.f0)}, G0={fname(self.G0)}"
-                f"{' (constant)' if self.G0_constant else ''}, disturbance={fname(self.disturbance)}, "
-                f"sup||dDelta/dt|| {db})")
+        return (
+            f"AffinePlant({self.name!r}, n={self.n}, f0={fname(self.f0)}, G0={fname(self.G0)}"
+            f"{' (constant)' if self.G0_constant else ''}, disturbance={fname(self.disturbance)}, "
+            f"sup||dDelta/dt|| {db})"
+        )
 
     @property
     def compiled(self) -> bool:
@@ -297,30 +315,57 @@ class AffinePlant:
         x2 = np.linspace(-0.2, 0.4, n) if x2 is None else np.ascontiguousarray(x2, float)
         t = float(t)
         dp = self.disturbance_params if disturbance_params is None else disturbance_params
-        check_out_function(self.f0, f"plant {self.name!r} f0", (x1.copy(), x2.copy(), t, self.f0_params, np.empty(n)),
-                           "f0(x1, x2, t, p, out)", _RETURNING_HINT)
-        check_out_function(self.G0, f"plant {self.name!r} G0",
-                           (x1.copy(), x2.copy(), t, self.G0_params, np.empty((n, n))),
-                           "G0(x1, x2, t, p, out)", _RETURNING_HINT)
+        check_out_function(
+            self.f0,
+            f"plant {self.name!r} f0",
+            (x1.copy(), x2.copy(), t, self.f0_params, np.empty(n)),
+            "f0(x1, x2, t, p, out)",
+            _RETURNING_HINT,
+        )
+        check_out_function(
+            self.G0,
+            f"plant {self.name!r} G0",
+            (x1.copy(), x2.copy(), t, self.G0_params, np.empty((n, n))),
+            "G0(x1, x2, t, p, out)",
+            _RETURNING_HINT,
+        )
         if self.disturbance_takes_state:
-            check_out_function(self.disturbance, f"plant {self.name!r} disturbance",
-                               (x1.copy(), x2.copy(), t, dp, np.empty(n)), "disturbance(x1, x2, t, p, out)",
-                               _RETURNING_HINT)
+            check_out_function(
+                self.disturbance,
+                f"plant {self.name!r} disturbance",
+                (x1.copy(), x2.copy(), t, dp, np.empty(n)),
+                "disturbance(x1, x2, t, p, out)",
+                _RETURNING_HINT,
+            )
         else:
-            check_out_function(self.disturbance, f"plant {self.name!r} disturbance", (t, dp, np.empty(n)),
-                               "disturbance(t, p, out)", _RETURNING_HINT)
+            check_out_function(
+                self.disturbance,
+                f"plant {self.name!r} disturbance",
+                (t, dp, np.empty(n)),
+                "disturbance(t, p, out)",
+                _RETURNING_HINT,
+            )
 
-    def with_disturbance(self, disturbance: SinusoidalDisturbance) -> "AffinePlant":
+    def with_disturbance(self, disturbance: SinusoidalDisturbance) -> AffinePlant:
         if not isinstance(disturbance, SinusoidalDisturbance):
             raise InputTypeError(f"disturbance must be a SinusoidalDisturbance, got {type(disturbance).__name__}")
         if disturbance.n != self.n:
             raise InputValueError(f"disturbance has {disturbance.n} components, plant has n = {self.n}")
-        return AffinePlant(self.n, self.f0, self.G0, _sinusoid, self.f0_params, self.G0_params,
-                           disturbance.params, disturbance.derivative_bound(), self.name, self.G0_constant)
+        return AffinePlant(
+            self.n,
+            self.f0,
+            self.G0,
+            _sinusoid,
+            self.f0_params,
+            self.G0_params,
+            disturbance.params,
+            disturbance.derivative_bound(),
+            self.name,
+            self.G0_constant,
+        )
 
     @classmethod
-    def from_functions(cls, n, f0, G0, disturbance=None, *, delta_bound=None, name="python plant",
-                       G0_constant=False):
+    def from_functions(cls, n, f0, G0, disturbance=None, *, delta_bound=None, name="python plant", G0_constant=False):
         """Plant from plain Python functions in the returning form.
 
         ``f0(x1, x2, t) -> (n,)``, ``G0(x1, x2, t) -> (n, n)``, ``disturbance(t) -> (n,)``
@@ -333,6 +378,7 @@ class AffinePlant:
             if f is not None and not callable(f):
                 raise InputTypeError(f"{nm} must be callable, got {type(f).__name__}")
         if disturbance is None:
+
             def disturbance(t):
                 return np.zeros(n)
 
@@ -348,20 +394,22 @@ class AffinePlant:
         def G0_(x1, x2, t, p, out):
             _put("G0", G0(x1, x2, t), out)
 
-        if _n_params(disturbance) == 3:
-            def d_(x1, x2, t, p, out):
-                _put("disturbance", disturbance(x1, x2, t), out)
-        else:
-            def d_(t, p, out):
-                _put("disturbance", disturbance(t), out)
+        def d_state(x1, x2, t, p, out):
+            _put("disturbance", disturbance(x1, x2, t), out)
+
+        def d_time(t, p, out):
+            _put("disturbance", disturbance(t), out)
+
+        d_ = d_state if _n_params(disturbance) == 3 else d_time
 
         for wrapped, user in ((f0_, f0), (G0_, G0), (d_, disturbance)):
             wrapped.__qualname__ = getattr(user, "__qualname__", wrapped.__qualname__)
         return cls(n, f0_, G0_, d_, delta_bound=delta_bound, name=name, G0_constant=G0_constant)
 
 
-def linear_plant(A1, A2=None, c=None, G0=None, disturbance: SinusoidalDisturbance | None = None,
-                 name="linear plant") -> AffinePlant:
+def linear_plant(
+    A1, A2=None, c=None, G0=None, disturbance: SinusoidalDisturbance | None = None, name="linear plant"
+) -> AffinePlant:
     """Plant with ``f0 = A1 x1 + A2 x2 + c`` and constant ``G0`` (compiled, built-in).
 
     ``A1``/``A2`` may be scalars (times the identity), vectors (diagonal) or n x n
@@ -393,6 +441,7 @@ def linear_plant(A1, A2=None, c=None, G0=None, disturbance: SinusoidalDisturbanc
         if a.shape != (n, n):
             raise InputValueError(f"{key} must have shape ({n}, {n}), got {a.shape}")
         return a
+
     M1, M2, Gm = mat("A1", 0.0), mat("A2", 0.0), mat("G0", 1.0)
     cv = np.zeros(n)
     if arrs["c"] is not None:
@@ -412,11 +461,25 @@ def linear_plant(A1, A2=None, c=None, G0=None, disturbance: SinusoidalDisturbanc
         f0, fp = _diag_f0, np.concatenate([np.diag(M1), np.diag(M2), cv])
     else:
         f0, fp = _linear_f0, np.concatenate([M1.ravel(), M2.ravel(), cv])
-    return AffinePlant(n, f0, _const_G0, _sinusoid, fp, Gm.ravel().copy(), disturbance.params,
-                       disturbance.derivative_bound(), name, G0_constant=True)
+    return AffinePlant(
+        n,
+        f0,
+        _const_G0,
+        _sinusoid,
+        fp,
+        Gm.ravel().copy(),
+        disturbance.params,
+        disturbance.derivative_bound(),
+        name,
+        G0_constant=True,
+    )
 
 
 def table2_plant(disturbance: SinusoidalDisturbance | None = None, f0_gain: float = 5.0) -> AffinePlant:
     """The plant of Table 2: n = 3, f0 = 5 x1 ("f0 = 5x", read as 5 x1), G0 = 2 I, Delta of Table 2."""
-    return linear_plant(A1=f0_gain * np.ones(3), G0=2.0 * np.ones(3),
-                        disturbance=disturbance or table2_disturbance(), name="Table 2 plant")
+    return linear_plant(
+        A1=f0_gain * np.ones(3),
+        G0=2.0 * np.ones(3),
+        disturbance=disturbance or table2_disturbance(),
+        name="Table 2 plant",
+    )

@@ -91,12 +91,23 @@ def plot_response(results, labels=None, *, tol=1e-4, t_max=None):
             tag = f"{lab}: " if len(runs) > 1 else ""
             ax_x.plot(r.t[k], r.x1[k, i], color=_c(i), ls=ls, label=f"{tag}$x_{{1,{i + 1}}}$")
             arr = "not settled" if not np.isfinite(st[i]) else f"{st[i]:.3f} s"
-            ax_abs.semilogy(r.t[k], np.maximum(np.abs(r.x1[k, i]), 1e-16), color=_c(i), ls=ls,
-                            label=f"{tag}$|x_{{1,{i + 1}}}|$ ({arr})")
+            ax_abs.semilogy(
+                r.t[k],
+                np.maximum(np.abs(r.x1[k, i]), 1e-16),
+                color=_c(i),
+                ls=ls,
+                label=f"{tag}$|x_{{1,{i + 1}}}|$ ({arr})",
+            )
             ax_u.plot(r.t[k], r.u[k, i], color=_c(i), ls=ls, label=f"{tag}$u_{{{i + 1}}}$")
         if r.meta.get("observer") is None and "observer" in r.meta:
-            ax_ob.text(0.5, 0.5 - 0.08 * m, f"{lab}: ideal estimate (no observer)", transform=ax_ob.transAxes,
-                       ha="center", fontsize=8)
+            ax_ob.text(
+                0.5,
+                0.5 - 0.08 * m,
+                f"{lab}: ideal estimate (no observer)",
+                transform=ax_ob.transAxes,
+                ha="center",
+                fontsize=8,
+            )
         else:
             err = np.linalg.norm(r.z1 - r.delta, axis=1)
             ax_ob.semilogy(r.t[k], np.maximum(err[k], 1e-16), color="k", ls=ls, label=lab)
@@ -173,10 +184,15 @@ def plot_abs_states(sync, ew, tol=1e-4, t_max=None, rel=1e-3):
         k = _thin(res)
         x0 = np.where(np.abs(res.x1[0]) > 0, np.abs(res.x1[0]), 1.0)
         for i in range(res.n):
-            ax.semilogy(res.t[k], np.maximum(np.abs(res.x1[k, i]) / x0[i], 1e-16), color=_c(i),
-                        ls=_STYLES[i % len(_STYLES)], lw=2.6 - 0.6 * (i % 3),   # curves on top of each other show
-                        label=f"$x_{{1,{i + 1}}}$: arrives {rt[i]:.3f} s (relative), {st[i]:.3f} s (at {tol:g})")
-            if not zoom and np.isfinite(rt[i]):   # a tick at the bottom marks each separate arrival
+            ax.semilogy(
+                res.t[k],
+                np.maximum(np.abs(res.x1[k, i]) / x0[i], 1e-16),
+                color=_c(i),
+                ls=_STYLES[i % len(_STYLES)],
+                lw=2.6 - 0.6 * (i % 3),  # curves on top of each other show
+                label=f"$x_{{1,{i + 1}}}$: arrives {rt[i]:.3f} s (relative), {st[i]:.3f} s (at {tol:g})",
+            )
+            if not zoom and np.isfinite(rt[i]):  # a tick at the bottom marks each separate arrival
                 ax.axvline(rt[i], ymin=0.0, ymax=0.12, color=_c(i), lw=2.5)
         ax.set_ylim(1e-12, 3)
         ax.set_ylabel(r"$|x_{1,j}(t)|\,/\,|x_{1,j}(0)|$ (dimensionless)")
@@ -219,7 +235,7 @@ def plot_inputs(sync, ew, t_max=None):
         ax.legend(loc="upper right", fontsize=8)
     umax = max(float(np.nanmax(np.abs(r.u))) for r in (sync, ew))
     top = int(np.ceil(np.log10(max(umax, 1.0))))
-    ticks = [0.0] + [s_ * 10.0 ** e for e in range(0, top + 1) for s_ in (-1, 1)]
+    ticks = [0.0] + [s_ * 10.0**e for e in range(0, top + 1) for s_ in (-1, 1)]
     axes[0].set_yticks(sorted(ticks), [f"{v:g}" for v in sorted(ticks)])
     axes[1].set_xlabel("time t (s)")
     if t_max is not None:
@@ -238,9 +254,11 @@ def plot_energy_and_ratios(sync, ew, t_ob=None, t_end=None, t_max=None):
     _need_pair(sync, ew, "Fig. 4")
     fig, axes = plt.subplots(2, 1, figsize=(9, 7.5), constrained_layout=True)
     ax = axes[0]
-    for res, color, ls, lab in ((sync, "tab:blue", "-", f"$E$, {SYNC_LABEL}: {sync.energy[-1]:.1f}"),
-                                (ew, "tab:red", "--", f"$\\bar E$, {EW_LABEL}: {ew.energy[-1]:.1f}")):
-        k = np.unique(np.geomspace(1, len(res.t) - 1, 4000).astype(int))   # even on the logarithmic axis
+    for res, color, ls, lab in (
+        (sync, "tab:blue", "-", f"$E$, {SYNC_LABEL}: {sync.energy[-1]:.1f}"),
+        (ew, "tab:red", "--", f"$\\bar E$, {EW_LABEL}: {ew.energy[-1]:.1f}"),
+    ):
+        k = np.unique(np.geomspace(1, len(res.t) - 1, 4000).astype(int))  # even on the logarithmic axis
         ax.semilogx(res.t[k], res.energy[k], color=color, ls=ls, label=lab)
     ax.set_xlabel("time t (s, logarithmic)")
     ax.set_ylabel(r"$\sum_i \int_0^t u_i^2\,d\tau$")
@@ -271,8 +289,9 @@ def plot_energy_and_ratios(sync, ew, t_ob=None, t_end=None, t_max=None):
     ax.set_xlim(0, t_end)
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("change of the ratio since $t_{ob}$ (%)")
-    ax.set_title(f"{SYNC_LABEL}: change of the state ratios since $t_{{ob}}$ (until the state is ~1e-3 of its start)",
-                 fontsize=9)
+    ax.set_title(
+        f"{SYNC_LABEL}: change of the state ratios since $t_{{ob}}$ (until the state is ~1e-3 of its start)", fontsize=9
+    )
     ax.grid(alpha=0.3)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=8)
     fig.suptitle("Fig. 4 - energy (top) and ratio persistence (bottom)")
@@ -285,16 +304,23 @@ def plot_trajectories(sync, ew, t_ob=None):
 
     _need_pair(sync, ew, "Fig. 5")
     if sync.n != 3:
-        raise InputValueError(f"Fig. 5 draws 3-D trajectories and needs n = 3, got n = {sync.n}; "
-                              "use plot_response for other dimensions")
+        raise InputValueError(
+            f"Fig. 5 draws 3-D trajectories and needs n = 3, got n = {sync.n}; use plot_response for other dimensions"
+        )
     fig = plt.figure(figsize=(11, 9), constrained_layout=True)
     ax3 = fig.add_subplot(2, 2, 1, projection="3d")
     x0 = sync.x1[0]
     ks, ke = _thin(sync), _thin(ew)
     X, tt = sync.x1[ks], sync.t[ks]
     have_ob = t_ob is not None and np.isfinite(t_ob)
-    parts = ([(sync.x1[sync.t < t_ob], "tab:cyan", 2.5, f"(28), t < $t_{{ob}}$ = {t_ob:.3f} s"),
-              (X[tt >= t_ob], "tab:blue", 1.5, "(28), t >= $t_{ob}$")] if have_ob else [(X, "tab:blue", 1.5, "(28)")])
+    parts = (
+        [
+            (sync.x1[sync.t < t_ob], "tab:cyan", 2.5, f"(28), t < $t_{{ob}}$ = {t_ob:.3f} s"),
+            (X[tt >= t_ob], "tab:blue", 1.5, "(28), t >= $t_{ob}$"),
+        ]
+        if have_ob
+        else [(X, "tab:blue", 1.5, "(28)")]
+    )
     parts.append((ew.x1[ke], "tab:red", 1.5, "(44)"))
     for P, color, lw, lab in parts:
         ax3.plot(*P.T, color=color, lw=lw, label=lab)
@@ -308,7 +334,7 @@ def plot_trajectories(sync, ew, t_ob=None):
     ax3.set_title("3-D view (position units)", fontsize=9)
     for m, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
         ax = fig.add_subplot(2, 2, m + 2)
-        for P, color, lw, lab in parts:
+        for P, color, lw, _lab in parts:
             ax.plot(P[:, i], P[:, j], color=color, lw=lw)
         ax.plot([x0[i], 0], [x0[j], 0], color="k", ls=":", lw=1)
         ax.scatter([x0[i]], [x0[j]], color="k", s=25, zorder=3)

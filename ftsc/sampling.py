@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -28,33 +29,64 @@ from .params import table2
 from .plants import table2_plant
 from .simulate import simulate
 
-__all__ = ["sampling_study", "sampling_verdicts", "plot_sampling", "sampling_report", "write_sampling", "study_json",
-           "SAMPLING_TARGETS"]
+__all__ = [
+    "sampling_study",
+    "sampling_verdicts",
+    "plot_sampling",
+    "sampling_report",
+    "write_sampling",
+    "study_json",
+    "SAMPLING_TARGETS",
+]
 
 #: the targets the study checks, each with its reason
 SAMPLING_TARGETS = {
-    "chattering_ratio": (10.0, "at h = 1e-3 the implicit synchronized loop's chattering index on the second half "
-                               "is at least 10x smaller than the explicit one's"),
-    "accuracy_ratio": (10.0, "at h = 1e-3 its steady-state accuracy (max ||x1|| over the last 10 %) is at least "
-                             "10x better"),
-    "deadline_diverged": (0, "with the D = 0.3 s design gains at h = 1e-4 from R = 1e3, no implicit trajectory "
-                             "diverges"),
+    "chattering_ratio": (
+        10.0,
+        "at h = 1e-3 the implicit synchronized loop's chattering index on the second half "
+        "is at least 10x smaller than the explicit one's",
+    ),
+    "accuracy_ratio": (
+        10.0,
+        "at h = 1e-3 its steady-state accuracy (max ||x1|| over the last 10 %) is at least 10x better",
+    ),
+    "deadline_diverged": (
+        0,
+        "with the D = 0.3 s design gains at h = 1e-4 from R = 1e3, no implicit trajectory diverges",
+    ),
 }
 
 
 def _row(r, h, kind, disc, T):
     s = summarize(r)
     rel = relative_settling_times(r, 1e-3) if r.success else np.full(r.n, np.nan)
-    return {"h": h, "controller": kind, "discretization": disc, "status": str(r.status),
-            "settling_time": s["settling_time"], "spread_relative": None if not r.success else
-            (lambda v: None if not math.isfinite(v) else v)(sync_spread(rel)),
-            "energy": s["energy"], "chattering_index": s["chattering_index"],
-            "chattering_index_second_half": s["chattering_index_second_half"],
-            "steady_state_max_x1": s["steady_state_max_x1"]}
+    return {
+        "h": h,
+        "controller": kind,
+        "discretization": disc,
+        "status": str(r.status),
+        "settling_time": s["settling_time"],
+        "spread_relative": None if not r.success else (lambda v: None if not math.isfinite(v) else v)(sync_spread(rel)),
+        "energy": s["energy"],
+        "chattering_index": s["chattering_index"],
+        "chattering_index_second_half": s["chattering_index_second_half"],
+        "steady_state_max_x1": s["steady_state_max_x1"],
+    }
 
 
-def sampling_study(*, periods=(1e-2, 1e-3, 1e-4), T=10.0, substeps=10, method="rk4", x1_0=(1.0, 2.0, 3.0),
-                   deadline=0.3, deadline_n=200, deadline_radius=1e3, deadline_h=1e-4, progress=None) -> dict:
+def sampling_study(
+    *,
+    periods=(1e-2, 1e-3, 1e-4),
+    T=10.0,
+    substeps=10,
+    method="rk4",
+    x1_0=(1.0, 2.0, 3.0),
+    deadline=0.3,
+    deadline_n=200,
+    deadline_radius=1e3,
+    deadline_h=1e-4,
+    progress=None,
+) -> dict:
     """Explicit against implicit on the paper's plant; returns rows, the runs for the figure and the design case.
 
     Parameters
@@ -79,14 +111,18 @@ def sampling_study(*, periods=(1e-2, 1e-3, 1e-4), T=10.0, substeps=10, method="r
             raise C.InputValueError(f"periods: h = {h:g} s is more than T/10 = {T / 10:g} s; give a longer T")
     substeps = C.integer("substeps", substeps, lo=1, hi=1000)
     from ._kernel import METHODS
+
     method = C.choice("method", method, tuple(METHODS))
     x1_0 = C.vector("x1_0", x1_0, 3)
     deadline = C.positive_number("deadline", deadline)
     deadline_n = C.integer("deadline_n", deadline_n, lo=1, hi=10**6)
     deadline_radius = C.positive_number("deadline_radius", deadline_radius)
     deadline_h = C.positive_number("deadline_h", deadline_h)
-    say("sampled-data study: explicit vs implicit laws at h = " + ", ".join(f"{h:g}" for h in periods)
-        + f" s, and the D = {deadline:g} s design at h = {deadline_h:g} s by Monte Carlo ...")
+    say(
+        "sampled-data study: explicit vs implicit laws at h = "
+        + ", ".join(f"{h:g}" for h in periods)
+        + f" s, and the D = {deadline:g} s design at h = {deadline_h:g} s by Monte Carlo ..."
+    )
     p = table2()
     plant = table2_plant()
     rows, runs = [], {}
@@ -95,34 +131,68 @@ def sampling_study(*, periods=(1e-2, 1e-3, 1e-4), T=10.0, substeps=10, method="r
         for kind in ("sync", "elementwise"):
             for disc, meth, k in configs:
                 t0 = time.perf_counter()
-                r = simulate(plant, table2_controller(kind, p), p.observer, list(x1_0), [0.0, 0.0, 0.0], T=T, dt=h,
-                             method=meth, substeps=k, discretization=disc,
-                             save_every=max(1, int(round(1e-3 / h))))
-                rows.append(dict(_row(r, h, kind, disc, T), integration=_integration(meth, k),
-                                 wall_s=time.perf_counter() - t0))
+                r = simulate(
+                    plant,
+                    table2_controller(kind, p),
+                    p.observer,
+                    list(x1_0),
+                    [0.0, 0.0, 0.0],
+                    T=T,
+                    dt=h,
+                    method=meth,
+                    substeps=k,
+                    discretization=disc,
+                    save_every=max(1, int(round(1e-3 / h))),
+                )
+                rows.append(
+                    dict(_row(r, h, kind, disc, T), integration=_integration(meth, k), wall_s=time.perf_counter() - t0)
+                )
                 if kind == "sync":
                     runs[(h, disc, _integration(meth, k))] = r
         say(f"      h = {h:g} s: both controllers, explicit and implicit")
     import warnings
 
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")        # the overshoot is the point of the study; it goes into the report
+        warnings.simplefilter("ignore")  # the overshoot is the point of the study; it goes into the report
         d = design_for_deadline(p, deadline, dt=deadline_h, radius=deadline_radius)
-    design = {"deadline": deadline, "h": deadline_h, "radius": deadline_radius, "n": deadline_n,
-              "controller_scale": d.controller_scale, "observer_scale": d.observer_scale,
-              "overshoot_text": "; ".join(o.text(deadline_h) for o in d.overshoot) or "no overshoot predicted"}
+    design = {
+        "deadline": deadline,
+        "h": deadline_h,
+        "radius": deadline_radius,
+        "n": deadline_n,
+        "controller_scale": d.controller_scale,
+        "observer_scale": d.observer_scale,
+        "overshoot_text": "; ".join(o.text(deadline_h) for o in d.overshoot) or "no overshoot predicted",
+    }
     T_d = math.ceil(1.4 * deadline / deadline_h) * deadline_h
     for disc in ("explicit", "implicit"):
-        s = run_montecarlo(plant, "sync", d.params, deadline_n, deadline_radius, T=T_d, dt=deadline_h,
-                           bound=deadline, discretization=disc, progress=None).summary()
+        s = run_montecarlo(
+            plant,
+            "sync",
+            d.params,
+            deadline_n,
+            deadline_radius,
+            T=T_d,
+            dt=deadline_h,
+            bound=deadline,
+            discretization=disc,
+            progress=None,
+        ).summary()
         design[disc] = {k: s[k] for k in ("max_settling_time", "violations", "diverged", "failures")}
     say(f"      the D = {deadline:g} s design at h = {deadline_h:g} s from R = {deadline_radius:g}: Monte Carlo done")
     # what the disturbance itself asks of u = -(f0 + Delta)/G0 at the origin on the second half
     t = np.linspace(T / 2, T, 20001)
-    need = float(np.sum(np.linalg.norm(np.diff(np.array([plant.eval_disturbance(v) for v in t]) / 2.0, axis=0),
-                                       axis=1)) / (T / 2))
-    return {"rows": rows, "runs": runs, "design": design, "disturbance_chattering": need,
-            "settings": {"T": T, "substeps": substeps, "method": method, "x1_0": x1_0.tolist(), "periods": list(periods)}}
+    need = float(
+        np.sum(np.linalg.norm(np.diff(np.array([plant.eval_disturbance(v) for v in t]) / 2.0, axis=0), axis=1))
+        / (T / 2)
+    )
+    return {
+        "rows": rows,
+        "runs": runs,
+        "design": design,
+        "disturbance_chattering": need,
+        "settings": {"T": T, "substeps": substeps, "method": method, "x1_0": x1_0.tolist(), "periods": list(periods)},
+    }
 
 
 def _integration(method, substeps) -> str:
@@ -134,8 +204,11 @@ PAPER_SIMULATION = _integration("euler", 1)
 
 
 def _find(rows, h, kind, disc, integration):
-    return next(r for r in rows if r["h"] == h and r["controller"] == kind and r["discretization"] == disc
-                and r["integration"] == integration)
+    return next(
+        r
+        for r in rows
+        if r["h"] == h and r["controller"] == kind and r["discretization"] == disc and r["integration"] == integration
+    )
 
 
 def sampling_verdicts(study) -> list[dict]:
@@ -145,24 +218,33 @@ def sampling_verdicts(study) -> list[dict]:
     if 1e-3 in study["settings"]["periods"]:
         integ = _integration(study["settings"]["method"], study["settings"]["substeps"])
         i = _find(rows, 1e-3, "sync", "implicit", integ)
-        for key, field, label in (("chattering_ratio", "chattering_index_second_half", "chattering index TV(u)/T on "
-                                   "the second half"),
-                                  ("accuracy_ratio", "steady_state_max_x1", "max ‖x1‖ over the last 10 %")):
+        for key, field, label in (
+            ("chattering_ratio", "chattering_index_second_half", "chattering index TV(u)/T on the second half"),
+            ("accuracy_ratio", "steady_state_max_x1", "max ‖x1‖ over the last 10 %"),
+        ):
             target = SAMPLING_TARGETS[key][0]
             for base in (PAPER_SIMULATION, integ):
                 e = _find(rows, 1e-3, "sync", "explicit", base)
                 ratio = (e[field] / i[field]) if e[field] and i[field] else None
-                out.append({"claim": f"h = 1e-3, (28): {label}, explicit ({base}) / implicit ({integ}) >= {target:g}",
-                            "ours": f"{e[field]:.3g} / {i[field]:.3g} = {ratio:.1f}" if ratio else "n/a",
-                            "holds": ratio is not None and ratio >= target})
+                out.append(
+                    {
+                        "claim": f"h = 1e-3, (28): {label}, explicit ({base}) / implicit ({integ}) >= {target:g}",
+                        "ours": f"{e[field]:.3g} / {i[field]:.3g} = {ratio:.1f}" if ratio else "n/a",
+                        "holds": ratio is not None and ratio >= target,
+                    }
+                )
     dz = study["design"]
     imp, exp_ = dz["implicit"], dz["explicit"]
     ok = imp["diverged"] == 0 and imp["violations"] == 0
-    out.append({"claim": f"D = {dz['deadline']:g} s design, h = {dz['h']:g} s, R = {dz['radius']:g}, {dz['n']} "
-                         "trajectories: implicit, 0 diverged and every settling time <= D",
-                "ours": f"implicit: {imp['diverged']} diverged, {imp['violations']} late, worst "
-                        f"{imp['max_settling_time']:.3f} s; explicit: {exp_['diverged']} of {dz['n']} diverged",
-                "holds": ok})
+    out.append(
+        {
+            "claim": f"D = {dz['deadline']:g} s design, h = {dz['h']:g} s, R = {dz['radius']:g}, {dz['n']} "
+            "trajectories: implicit, 0 diverged and every settling time <= D",
+            "ours": f"implicit: {imp['diverged']} diverged, {imp['violations']} late, worst "
+            f"{imp['max_settling_time']:.3f} s; explicit: {exp_['diverged']} of {dz['n']} diverged",
+            "holds": ok,
+        }
+    )
     return out
 
 
@@ -170,8 +252,10 @@ def _excess(plant, r):
     """||u + G0^-1 (f0 + Delta)|| at the samples: the part of u that neither the plant nor the disturbance asks."""
     out = np.empty(len(r.t))
     for i, t in enumerate(r.t):
-        need = np.linalg.solve(plant.eval_G0(r.x1[i], r.x2[i], t),
-                               plant.eval_f0(r.x1[i], r.x2[i], t) + plant.eval_disturbance(t, r.x1[i], r.x2[i]))
+        need = np.linalg.solve(
+            plant.eval_G0(r.x1[i], r.x2[i], t),
+            plant.eval_f0(r.x1[i], r.x2[i], t) + plant.eval_disturbance(t, r.x1[i], r.x2[i]),
+        )
         out[i] = np.linalg.norm(r.u[i] + need)
     return out
 
@@ -186,19 +270,28 @@ def plot_sampling(study):
 
     hs = study["settings"]["periods"]
     integ = _integration(study["settings"]["method"], study["settings"]["substeps"])
-    lines = ((("explicit", PAPER_SIMULATION), "tab:gray", f"explicit ({PAPER_SIMULATION}, as the paper)"),
-             (("explicit", integ), "tab:red", f"explicit ({integ})"),
-             (("implicit", integ), "tab:blue", f"implicit ({integ})"))
+    lines = (
+        (("explicit", PAPER_SIMULATION), "tab:gray", f"explicit ({PAPER_SIMULATION}, as the paper)"),
+        (("explicit", integ), "tab:red", f"explicit ({integ})"),
+        (("implicit", integ), "tab:blue", f"implicit ({integ})"),
+    )
     fig, axes = plt.subplots(2, len(hs), figsize=(4.4 * len(hs), 7.0), constrained_layout=True, squeeze=False)
     plant = table2_plant()
     for c, h in enumerate(hs):
         for z, ((disc, how), color, label) in enumerate(lines):
             r = study["runs"][(h, disc, how)]
             k = r.t > 0
-            axes[0, c].semilogy(r.t[k], np.maximum(_excess(plant, r)[k], 1e-16), color=color, lw=0.7, label=label,
-                                zorder=2 + z)
-            axes[1, c].semilogy(r.t[k], np.maximum(np.linalg.norm(r.x1[k], axis=1), 1e-16), color=color, lw=0.8,
-                                label=label, zorder=2 + z)
+            axes[0, c].semilogy(
+                r.t[k], np.maximum(_excess(plant, r)[k], 1e-16), color=color, lw=0.7, label=label, zorder=2 + z
+            )
+            axes[1, c].semilogy(
+                r.t[k],
+                np.maximum(np.linalg.norm(r.x1[k], axis=1), 1e-16),
+                color=color,
+                lw=0.8,
+                label=label,
+                zorder=2 + z,
+            )
         axes[0, c].set_title(f"h = {h:g} s", fontsize=10)
         axes[0, c].set_ylabel(r"$\|u + G_0^{-1}(f_0 + \Delta)\|$ (input units)")
         axes[1, c].set_ylabel(r"$\|x_1\|$ (position units)")
@@ -207,8 +300,11 @@ def plot_sampling(study):
             ax.grid(alpha=0.3, which="major")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=9)
-    fig.suptitle("synchronized controller (28) on a digital controller: u computed every h and held; "
-                 "explicit vs implicit discretization of the laws", fontsize=10)
+    fig.suptitle(
+        "synchronized controller (28) on a digital controller: u computed every h and held; "
+        "explicit vs implicit discretization of the laws",
+        fontsize=10,
+    )
     return fig
 
 
@@ -218,36 +314,44 @@ def sampling_report(study, figure=None) -> str:
     st = study["settings"]
     integ = _integration(st["method"], st["substeps"])
     dz = study["design"]
-    L = ["## Sampled-data study: explicit against implicit discretization\n",
-         f"A digital controller computes u every control period h and holds it. Paper's plant from x1(0) = "
-         f"{tuple(st['x1_0'])}, x2(0) = 0, z0(0) = x2(0), z1(0) = 0, T = {st['T']:g} s. Three loops per h and "
-         f"controller: the explicit laws with plant and observer advanced by one Euler step per period (the paper's "
-         f"own simulation, at a coarse h); the explicit laws with the plant and the observer integrated by "
-         f"{integ} per period (so the plant is accurate and what remains is the laws' own discretization); and the "
-         f"implicit (backward-Euler) laws with the same plant integration, the implicit observer updated once per "
-         f"period (`ftsc.implicit`, docs in the README). Chattering index: TV(u)/T, TV the path length of the "
-         f"control vector; u = -(f0 + Delta)/G0 at the origin, what the disturbance itself asks, has "
-         f"{study['disturbance_chattering']:.3f} /s on the second half. Energy: the integral of ||u||^2.\n",
-         ]
-    L.append(f"The explicit reaching law overshoots s = 0 at every step near the sliding surface (the step of "
-             f"|s|^p2 with p2 < 1 is larger than |s| there) and the explicit observer's sign term chatters at "
-             f"O(k3 h); both show in TV(u) and in max ||x1||. The implicit step solves rho + h(alpha rho^p + "
-             f"beta rho^g) = r for the new radius, keeps the direction of s and x1 (so the synchronization holds "
-             f"at every step), reaches zero exactly in finitely many steps and cannot overshoot. With the "
-             f"D = {dz['deadline']:g} s design (gains x{dz['controller_scale']:.4g}, observer x"
-             f"{dz['observer_scale']:.4g}) explicit Euler at h = {dz['h']:g} s is predicted to overshoot on the "
-             f"ball R = {dz['radius']:g}: {dz.get('overshoot_text', 'see ftsc design --dt')}.\n")
+    L = [
+        "## Sampled-data study: explicit against implicit discretization\n",
+        f"A digital controller computes u every control period h and holds it. Paper's plant from x1(0) = "
+        f"{tuple(st['x1_0'])}, x2(0) = 0, z0(0) = x2(0), z1(0) = 0, T = {st['T']:g} s. Three loops per h and "
+        f"controller: the explicit laws with plant and observer advanced by one Euler step per period (the paper's "
+        f"own simulation, at a coarse h); the explicit laws with the plant and the observer integrated by "
+        f"{integ} per period (so the plant is accurate and what remains is the laws' own discretization); and the "
+        f"implicit (backward-Euler) laws with the same plant integration, the implicit observer updated once per "
+        f"period (`ftsc.implicit`, docs in the README). Chattering index: TV(u)/T, TV the path length of the "
+        f"control vector; u = -(f0 + Delta)/G0 at the origin, what the disturbance itself asks, has "
+        f"{study['disturbance_chattering']:.3f} /s on the second half. Energy: the integral of ||u||^2.\n",
+    ]
+    L.append(
+        f"The explicit reaching law overshoots s = 0 at every step near the sliding surface (the step of "
+        f"|s|^p2 with p2 < 1 is larger than |s| there) and the explicit observer's sign term chatters at "
+        f"O(k3 h); both show in TV(u) and in max ||x1||. The implicit step solves rho + h(alpha rho^p + "
+        f"beta rho^g) = r for the new radius, keeps the direction of s and x1 (so the synchronization holds "
+        f"at every step), reaches zero exactly in finitely many steps and cannot overshoot. With the "
+        f"D = {dz['deadline']:g} s design (gains x{dz['controller_scale']:.4g}, observer x"
+        f"{dz['observer_scale']:.4g}) explicit Euler at h = {dz['h']:g} s is predicted to overshoot on the "
+        f"ball R = {dz['radius']:g}: {dz.get('overshoot_text', 'see ftsc design --dt')}.\n"
+    )
     L += [
-         "| h (s) | controller | laws | plant integration | status | settling (s) | spread at relative tol (s) | "
-         "energy | TV(u)/T | TV(u)/T, 2nd half | max ‖x1‖, last 10 % |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        "| h (s) | controller | laws | plant integration | status | settling (s) | spread at relative tol (s) | "
+        "energy | TV(u)/T | TV(u)/T, 2nd half | max ‖x1‖, last 10 % |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
 
     def f(v, spec):
         return "n/a" if v is None else format(v, spec)
+
     for r in rows:
-        L.append(f"| {r['h']:g} | {r['controller']} | {r['discretization']} | {r['integration']} | {r['status']} | "
-                 f"{f(r['settling_time'], '.3f')} | {f(r['spread_relative'], '.3g')} | {f(r['energy'], '.1f')} | "
-                 f"{f(r['chattering_index'], '.3g')} | {f(r['chattering_index_second_half'], '.3g')} | "
-                 f"{f(r['steady_state_max_x1'], '.2e')} |")
+        L.append(
+            f"| {r['h']:g} | {r['controller']} | {r['discretization']} | {r['integration']} | {r['status']} | "
+            f"{f(r['settling_time'], '.3f')} | {f(r['spread_relative'], '.3g')} | {f(r['energy'], '.1f')} | "
+            f"{f(r['chattering_index'], '.3g')} | {f(r['chattering_index_second_half'], '.3g')} | "
+            f"{f(r['steady_state_max_x1'], '.2e')} |"
+        )
     L.append("")
     L.append("| target | ours | verdict |")
     L.append("|---|---|---|")
@@ -263,15 +367,19 @@ def study_json(study) -> dict:
     """The study without the runs, NaN as None: what ``sampling.json`` and the report's summary hold."""
     from .paper import _clean
 
-    return _clean({"rows": study["rows"], "design": study["design"], "settings": study["settings"],
-                   "disturbance_chattering": study["disturbance_chattering"],
-                   "verdicts": sampling_verdicts(study),
-                   "targets": {k: {"value": v, "meaning": m} for k, (v, m) in SAMPLING_TARGETS.items()}})
+    return _clean(
+        {
+            "rows": study["rows"],
+            "design": study["design"],
+            "settings": study["settings"],
+            "disturbance_chattering": study["disturbance_chattering"],
+            "verdicts": sampling_verdicts(study),
+            "targets": {k: {"value": v, "meaning": m} for k, (v, m) in SAMPLING_TARGETS.items()},
+        }
+    )
 
 
-def _writable_folder(out) -> "Path":
-    from pathlib import Path
-
+def _writable_folder(out) -> Path:
     if not isinstance(out, (str, os.PathLike)) or not str(out):
         raise C.InputValueError(f"out must be a folder name, got {C.short(out)}")
     out = Path(out)
@@ -301,8 +409,9 @@ def write_sampling(out, study=None, *, formats=("png", "pdf"), **study_kw) -> di
     formats = tuple(formats)
     bad = [f for f in formats if f not in ("png", "pdf", "svg")]
     if not formats or bad:
-        raise C.InputValueError(f"formats must be a non-empty subset of png, pdf, svg; got "
-                                f"{','.join(map(str, formats)) or 'nothing'}")
+        raise C.InputValueError(
+            f"formats must be a non-empty subset of png, pdf, svg; got {','.join(map(str, formats)) or 'nothing'}"
+        )
     out = _writable_folder(out)
     if study is None:
         study = sampling_study(**study_kw)
@@ -315,6 +424,7 @@ def write_sampling(out, study=None, *, formats=("png", "pdf"), **study_kw) -> di
         finally:
             if tmp.exists():
                 tmp.unlink()
+
     fig = plot_sampling(study)
     try:
         for f in formats:
@@ -323,6 +433,8 @@ def write_sampling(out, study=None, *, formats=("png", "pdf"), **study_kw) -> di
         plt.close(fig)
     summary = study_json(study)
     put("sampling.json", lambda p: p.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n"))
-    put("sampling.md", lambda p: p.write_text("# " + sampling_report(study, f"fig_sampling.{formats[0]}")
-                                              .removeprefix("## ")))
+    put(
+        "sampling.md",
+        lambda p: p.write_text("# " + sampling_report(study, f"fig_sampling.{formats[0]}").removeprefix("## ")),
+    )
     return summary

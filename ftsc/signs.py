@@ -26,7 +26,6 @@ import math
 import numpy as np
 
 from ._checks import InputTypeError, InputValueError
-
 from ._jit import njit_leaf
 
 __all__ = ["sign_c", "sig_c", "sign_n", "sig_n"]

@@ -84,13 +84,16 @@ class SimulationResult:
         return self.x1.shape[1]
 
     def __repr__(self) -> str:
-        return (f"SimulationResult(status={str(self.status)!r}, controller={self.controller!r}, n={self.n}, "
-                f"{len(self.t)} samples over [0, {self.t[-1]:g}] s, dt={self.dt:g}, method={self.method!r})")
+        return (
+            f"SimulationResult(status={str(self.status)!r}, controller={self.controller!r}, n={self.n}, "
+            f"{len(self.t)} samples over [0, {self.t[-1]:g}] s, dt={self.dt:g}, method={self.method!r})"
+        )
 
     # ----------------------------------------------------------- metrics
     def settling_times(self, tol: float = 1e-4) -> np.ndarray:
         """Per-component settling time of x1 at ``tol`` (see :func:`ftsc.metrics.settling_times`)."""
         from .metrics import settling_times
+
         return settling_times(self.t, self.x1, tol)
 
     # ----------------------------------------------------------- storage
@@ -103,8 +106,10 @@ class SimulationResult:
         written to a temporary name first, so an interrupted save leaves no partial file.
         """
         path = result_path(path)
-        header = {k: getattr(self, k) for k in ("status", "message", "t_fail", "dt", "method",
-                                                 "save_every", "controller", "meta")}
+        header = {
+            k: getattr(self, k)
+            for k in ("status", "message", "t_fail", "dt", "method", "save_every", "controller", "meta")
+        }
         header["status"] = str(self.status)
         header["format_version"] = _FORMAT_VERSION
         header["t_fail"] = None if math.isnan(self.t_fail) else self.t_fail
@@ -121,7 +126,7 @@ class SimulationResult:
         return path
 
     @classmethod
-    def load(cls, path) -> "SimulationResult":
+    def load(cls, path) -> SimulationResult:
         """Load a file written by :meth:`save` (``path`` with or without ``.npz``).
 
         Every array's shape and dtype and every header field is checked before
@@ -170,8 +175,15 @@ def result_path(path) -> Path:
     return p
 
 
-_HEADER_TYPES = {"status": str, "message": str, "dt": (int, float), "method": str, "save_every": int,
-                 "controller": str, "meta": dict}
+_HEADER_TYPES: dict[str, type | tuple[type, ...]] = {
+    "status": str,
+    "message": str,
+    "dt": (int, float),
+    "method": str,
+    "save_every": int,
+    "controller": str,
+    "meta": dict,
+}
 
 
 def _load_result(cls, p: Path):
@@ -207,10 +219,10 @@ def _load_result(cls, p: Path):
     limit = C.memory_limit()
     if total > limit:
         raise bad(f"its arrays would take {total:.3g} bytes, more than {limit:.3g}")
-    N = shapes["t"][0]
-    if len(N) != 1:
-        raise bad(f"t has shape {N}")
-    N = N[0]
+    tshape = shapes["t"][0]
+    if len(tshape) != 1:
+        raise bad(f"t has shape {tshape}")
+    N = tshape[0]
     n = shapes["x1"][0][1] if len(shapes["x1"][0]) == 2 else -1
     for k in cls._ARRAYS:
         s, d = shapes[k]
@@ -266,11 +278,15 @@ def check_observer_for_plant(observer, plant) -> str | None:
     d = plant.delta_bound
     M, m, h = observer_constants(observer.k1, observer.k3, d)
     if not observer.k3 > d:
-        return (f"observer k3 = {observer.k3:.6g} does not exceed the plant's sup||dDelta/dt|| = {d:.6g}: "
-                "condition (16) fails, so Theorem 2 (T_ob) and Theorem 3 (T_c) do not cover this run")
+        return (
+            f"observer k3 = {observer.k3:.6g} does not exceed the plant's sup||dDelta/dt|| = {d:.6g}: "
+            "condition (16) fails, so Theorem 2 (T_ob) and Theorem 3 (T_c) do not cover this run"
+        )
     if not observer.k1 > float(M * h):
-        return (f"observer k1 = {observer.k1:.6g} does not exceed M*h = {float(M * h):.6g} for the plant's "
-                f"sup||dDelta/dt|| = {d:.6g}: condition (16) fails, so T_ob and T_c do not cover this run")
+        return (
+            f"observer k1 = {observer.k1:.6g} does not exceed M*h = {float(M * h):.6g} for the plant's "
+            f"sup||dDelta/dt|| = {d:.6g}: condition (16) fails, so T_ob and T_c do not cover this run"
+        )
     return None
 
 
@@ -287,9 +303,22 @@ def save_indices(N: int, save_every: int) -> np.ndarray:
     return save_k
 
 
-def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *,
-             T: float, dt: float, z0_0=None, z1_0=None, method: str = "euler",
-             save_every: int = 1, discretization: str = "explicit", substeps: int = 1) -> SimulationResult:
+def simulate(
+    plant: AffinePlant,
+    controller: Controller,
+    observer,
+    x1_0,
+    x2_0,
+    *,
+    T: float,
+    dt: float,
+    z0_0=None,
+    z1_0=None,
+    method: str = "euler",
+    save_every: int = 1,
+    discretization: str = "explicit",
+    substeps: int = 1,
+) -> SimulationResult:
     """Simulate the closed loop of plant (7), observer (13) and a controller.
 
     Parameters
@@ -373,7 +402,7 @@ def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *
         warnings.warn(msg, FTSCWarning, stacklevel=2)
     kernel = Kernel(plant, controller, gains, method, discretization=discretization, substeps=substeps)
     y0 = np.stack([x1_0, x2_0, z0_0, z1_0])
-    online = save_every > 1   # with every step saved, the chattering metrics come from the samples (exactly)
+    online = save_every > 1  # with every step saved, the chattering metrics come from the samples (exactly)
     raw = kernel.run(y0, dt=dt, nsteps=N, save_k=save_k, tol=np.full(n, np.inf), obs_tol=np.inf, online=online)
     code = int(raw.status[0])
     nsaved = int(raw.saved[0])
@@ -386,20 +415,44 @@ def simulate(plant: AffinePlant, controller: Controller, observer, x1_0, x2_0, *
     else:
         msg = kernel.failure_message(code, raw.where[0], raw.kfail[0], dt, Y[-1] if nsaved else y0)
     return SimulationResult(
-        t=o.T[0, :nsaved].copy(), x1=Y[:, 0].copy(), x2=Y[:, 1].copy(), z0=Y[:, 2].copy(),
-        z1=Y[:, 3].copy(), u=o.U[0, :nsaved].copy(), delta=o.D[0, :nsaved].copy(),
-        energy=o.E[0, :nsaved].copy(), path_length=o.L[0, :nsaved].copy(), status=st, message=msg,
-        t_fail=t_fail, dt=dt, method=method, save_every=save_every, controller=controller.name,
-        meta={"plant": plant.name, "n": n, "T": T, "observer": (None if gains is None else
-              {"k1": observer.k1, "k2": observer.k2, "k3": observer.k3, "lam": observer.lam}),
-              "controller_constants": controller.cp.tolist(), "discretization": discretization,
-              "substeps": substeps, "online": online_metrics(raw, 0, T) if online else None},
+        t=o.T[0, :nsaved].copy(),
+        x1=Y[:, 0].copy(),
+        x2=Y[:, 1].copy(),
+        z0=Y[:, 2].copy(),
+        z1=Y[:, 3].copy(),
+        u=o.U[0, :nsaved].copy(),
+        delta=o.D[0, :nsaved].copy(),
+        energy=o.E[0, :nsaved].copy(),
+        path_length=o.L[0, :nsaved].copy(),
+        status=st,
+        message=msg,
+        t_fail=t_fail,
+        dt=dt,
+        method=method,
+        save_every=save_every,
+        controller=controller.name,
+        meta={
+            "plant": plant.name,
+            "n": n,
+            "T": T,
+            "observer": (
+                None
+                if gains is None
+                else {"k1": observer.k1, "k2": observer.k2, "k3": observer.k3, "lam": observer.lam}
+            ),
+            "controller_constants": controller.cp.tolist(),
+            "discretization": discretization,
+            "substeps": substeps,
+            "online": online_metrics(raw, 0, T) if online else None,
+        },
     )
 
 
 def online_metrics(raw, b, T) -> dict:
     """The loop's online metrics of trajectory b: chattering index TV(u)/T, over the run and its second half,
     and the steady-state accuracy max ||x1|| over the last 10 % of the run."""
-    return {"chattering_index": float(raw.tv[b] / T), "chattering_index_second_half": float(raw.tv2[b] / (0.5 * T)),
-            "steady_state_max_x1": float(raw.xmax[b])}
-
+    return {
+        "chattering_index": float(raw.tv[b] / T),
+        "chattering_index_second_half": float(raw.tv2[b] / (0.5 * T)),
+        "steady_state_max_x1": float(raw.xmax[b]),
+    }

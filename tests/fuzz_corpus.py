@@ -28,19 +28,21 @@ NOT_POSITIVE = ["0", "-1", "-0.0", "-1e-300"]
 
 # parameter flags: values that break the flag's own condition in Table 2's context
 PARAM_BAD = {
-    "k1": ["0", "-1", "5"],            # 5: (16) k1 > M h fails
+    "k1": ["0", "-1", "5"],  # 5: (16) k1 > M h fails
     "k2": ["0", "-2"],
-    "k3": ["0", "0.5", "-20"],         # 0.5: k3 > delta fails
+    "k3": ["0", "0.5", "-20"],  # 0.5: k3 > delta fails
     "lam": ["1", "0.5", "-1"],
-    "alpha1": ["0", "-1"], "beta1": ["0", "-0.2"],
+    "alpha1": ["0", "-1"],
+    "beta1": ["0", "-0.2"],
     "p1": ["0.5", "1", "0.2", "7/0"],
     "g1": ["1", "4", "5"],
     "eps": ["0", "-1e-4"],
-    "alpha2": ["0", "-5"], "beta2": ["0"],
+    "alpha2": ["0", "-5"],
+    "beta2": ["0"],
     "p2": ["0", "1", "1.5"],
     "g2": ["1", "0.5"],
     "sigma": ["-1"],
-    "delta": ["-0.1", "25"],          # 25: k3 = 20 > delta fails
+    "delta": ["-0.1", "25"],  # 25: k3 = 20 > delta fails
 }
 
 
@@ -51,8 +53,12 @@ def cli_cases(tmp: Path) -> list[list[str]]:
     a_file.write_text("x")
     a_dir = tmp / "a_dir"
     a_dir.mkdir(exist_ok=True)
-    subs = {"bounds": [], "simulate": ["--x1", "1,2,3", "--T", "1", "--dt", "1e-3"],
-            "design": ["--deadline", "3"], "montecarlo": ["--n", "2", "--radius", "1"]}
+    subs = {
+        "bounds": [],
+        "simulate": ["--x1", "1,2,3", "--T", "1", "--dt", "1e-3"],
+        "design": ["--deadline", "3"],
+        "montecarlo": ["--n", "2", "--radius", "1"],
+    }
     for sub, base in subs.items():
         for flag, bads in PARAM_BAD.items():
             for v in bads + ["abc", "nan", "inf", ""]:
@@ -64,24 +70,51 @@ def cli_cases(tmp: Path) -> list[list[str]]:
     for flag in ("--T", "--dt", "--tol"):
         for v in NOT_NUMBERS + NOT_POSITIVE:
             cases.append(sim + [flag, v])
-    cases += [sim + ["--dt", "2", "--T", "1"], sim + ["--T", "1", "--dt", "0.3"], sim + ["--T", "1e9", "--dt", "1e-4"],
-              sim + ["--method", "rk45"], sim + ["--method", ""], sim + ["--save-every", "0"],
-              sim + ["--save-every", "-1"], sim + ["--save-every", "1.5"], sim + ["--save-every", "abc"],
-              sim + ["--out", "/nonexistent-ftsc-dir/x.npz"], sim + ["--out", str(a_dir)],
-              sim + ["--out", "/proc/ftsc-x.npz"], sim + ["--plant", "nosuch"], sim + ["--plant", "nosuch.py:P"],
-              sim + ["--plant", "nosuchmodule:P"], sim + ["--plant", "os:path"], sim + ["--plant", "numpy:pi"],
-              sim + ["--controller", "pid"], sim + ["--controller", "numpy:pi"], sim + ["--controller", "os:getcwd"],
-              ["simulate"], ["simulate", "--x2", "0,0,0"], sim + ["--unknown-flag", "1"],
-              sim + ["--T"], sim + ["--x1"]]
+    cases += [
+        sim + ["--dt", "2", "--T", "1"],
+        sim + ["--T", "1", "--dt", "0.3"],
+        sim + ["--T", "1e9", "--dt", "1e-4"],
+        sim + ["--method", "rk45"],
+        sim + ["--method", ""],
+        sim + ["--save-every", "0"],
+        sim + ["--save-every", "-1"],
+        sim + ["--save-every", "1.5"],
+        sim + ["--save-every", "abc"],
+        sim + ["--out", "/nonexistent-ftsc-dir/x.npz"],
+        sim + ["--out", str(a_dir)],
+        sim + ["--out", "/proc/ftsc-x.npz"],
+        sim + ["--plant", "nosuch"],
+        sim + ["--plant", "nosuch.py:P"],
+        sim + ["--plant", "nosuchmodule:P"],
+        sim + ["--plant", "os:path"],
+        sim + ["--plant", "numpy:pi"],
+        sim + ["--controller", "pid"],
+        sim + ["--controller", "numpy:pi"],
+        sim + ["--controller", "os:getcwd"],
+        ["simulate"],
+        ["simulate", "--x2", "0,0,0"],
+        sim + ["--unknown-flag", "1"],
+        sim + ["--T"],
+        sim + ["--x1"],
+    ]
     rep = ["reproduce", "--out", str(tmp / "rep")]
     for flag in ("--T", "--dt"):
         for v in NOT_NUMBERS[:8] + NOT_POSITIVE[:2]:
             cases.append(rep + [flag, v])
-    cases += [rep + ["--T", "0.05"], rep + ["--T", "5"], rep + ["--formats", "gif"], rep + ["--formats", ""],
-              rep + ["--formats", ",,"], ["reproduce", "--out", ".", "--force"], ["reproduce", "--out", str(a_file)],
-              ["reproduce", "--out", "/proc/ftsc-no/out"], ["reproduce", "--out", "/", "--force"],
-              ["reproduce", "--out", str(Path.home()), "--force"], ["reproduce", "--out", ""],
-              ["reproduce", "--out", str(a_file / "sub")]]
+    cases += [
+        rep + ["--T", "0.05"],
+        rep + ["--T", "5"],
+        rep + ["--formats", "gif"],
+        rep + ["--formats", ""],
+        rep + ["--formats", ",,"],
+        ["reproduce", "--out", ".", "--force"],
+        ["reproduce", "--out", str(a_file)],
+        ["reproduce", "--out", "/proc/ftsc-no/out"],
+        ["reproduce", "--out", "/", "--force"],
+        ["reproduce", "--out", str(Path.home()), "--force"],
+        ["reproduce", "--out", ""],
+        ["reproduce", "--out", str(a_file / "sub")],
+    ]
     des = ["design"]
     for v in NOT_NUMBERS + NOT_POSITIVE:
         cases.append(des + ["--deadline", v])
@@ -95,48 +128,96 @@ def cli_cases(tmp: Path) -> list[list[str]]:
         cases.append(["montecarlo", "--n", "2", "--radius", v])
     for v in ["0,1", "-1", "a", "1,,2", "nan", "1,inf"]:
         cases.append(["montecarlo", "--n", "2", "--sweep", v])
-    for flag, vals in (("--seed", ["-1", "1.5", "abc"]), ("--x2-radius", ["-1", "nan", "abc", "inf"]),
-                       ("--z0-radius", ["-1", "nan", "inf"]), ("--bound", ["0", "-1", "nan", "abc"]),
-                       ("--chunk", ["0", "-2", "abc"]), ("--T", ["5", "0", "abc"]), ("--dt", ["0", "abc", "20"]),
-                       ("--tol", ["0", "-1"]),
-                       ("--scheduler", ["tcp://127.0.0.1:99999", "tcp://127.0.0.1:0", "http://127.0.0.1:8786",
-                                        "tcp://:8786", "tcp://127.0.0.1:abc", "", "tls://x:1", "tcp://h:1/path"])):
+    for flag, vals in (
+        ("--seed", ["-1", "1.5", "abc"]),
+        ("--x2-radius", ["-1", "nan", "abc", "inf"]),
+        ("--z0-radius", ["-1", "nan", "inf"]),
+        ("--bound", ["0", "-1", "nan", "abc"]),
+        ("--chunk", ["0", "-2", "abc"]),
+        ("--T", ["5", "0", "abc"]),
+        ("--dt", ["0", "abc", "20"]),
+        ("--tol", ["0", "-1"]),
+        (
+            "--scheduler",
+            [
+                "tcp://127.0.0.1:99999",
+                "tcp://127.0.0.1:0",
+                "http://127.0.0.1:8786",
+                "tcp://:8786",
+                "tcp://127.0.0.1:abc",
+                "",
+                "tls://x:1",
+                "tcp://h:1/path",
+            ],
+        ),
+    ):
         for v in vals:
             cases.append(mc + [flag, v])
-    cases += [["montecarlo", "--n", "2"], ["montecarlo", "--n", "2", "--radius", "1", "--sweep", "1,2"],
-              mc + ["--out", str(a_file)], mc + ["--out", "/proc/ftsc-no/out"], mc + ["--plant", "nosuch"],
-              mc + ["--controller", "numpy:pi"], mc + ["--T", "10", "--dt", "3e-4"]]
+    cases += [
+        ["montecarlo", "--n", "2"],
+        ["montecarlo", "--n", "2", "--radius", "1", "--sweep", "1,2"],
+        mc + ["--out", str(a_file)],
+        mc + ["--out", "/proc/ftsc-no/out"],
+        mc + ["--plant", "nosuch"],
+        mc + ["--controller", "numpy:pi"],
+        mc + ["--T", "10", "--dt", "3e-4"],
+    ]
     # sampled-data options (the control period, the laws' discretization, substeps) wherever they exist
     for base in (sim, mc):
         for v in ["exact", "", "Implicit", "1"]:
             cases.append(base + ["--discretization", v])
         for v in ["0", "-1", "1.5", "abc", ""]:
             cases.append(base + ["--substeps", v])
-    cases += [sim + ["--dt", "0", "--discretization", "implicit"], sim + ["--dt", "-1e-3", "--substeps", "4"],
-              sim + ["--method", "rk45", "--discretization", "implicit"],
-              sim + ["--controller", str(tmp / "nosuch.py") + ":C", "--discretization", "implicit"]]
+    cases += [
+        sim + ["--dt", "0", "--discretization", "implicit"],
+        sim + ["--dt", "-1e-3", "--substeps", "4"],
+        sim + ["--method", "rk45", "--discretization", "implicit"],
+        sim + ["--controller", str(tmp / "nosuch.py") + ":C", "--discretization", "implicit"],
+    ]
     des3 = des + ["--deadline", "0.3"]
-    cases += [des3 + ["--dt", "1e-4", "--radius", "1e3"],            # predicted explicit overshoot: refused
-              des3 + ["--radius", "1e3"], des3 + ["--dt", "0"], des3 + ["--dt", "abc"], des3 + ["--dt", "1e-4",
-              "--radius", "0"], des3 + ["--dt", "1e-4", "--discretization", "exact"], des3 + ["--dt", "-1"]]
+    cases += [
+        des3 + ["--dt", "1e-4", "--radius", "1e3"],  # predicted explicit overshoot: refused
+        des3 + ["--radius", "1e3"],
+        des3 + ["--dt", "0"],
+        des3 + ["--dt", "abc"],
+        des3 + ["--dt", "1e-4", "--radius", "0"],
+        des3 + ["--dt", "1e-4", "--discretization", "exact"],
+        des3 + ["--dt", "-1"],
+    ]
     st = ["study", "sampling", "--out", str(tmp / "study")]
-    for flag, vals in (("--periods", ["0", "-1e-3", "1e-3,abc", "", "1e-3,,1e-4", "5", "1,2,3,4,5,6,7"]),
-                       ("--T", ["0", "abc", "-1"]), ("--substeps", ["0", "1.5"]), ("--method", ["rk45"]),
-                       ("--deadline", ["0", "nan"]), ("--deadline-dt", ["0", "inf"]), ("--radius", ["0", "-1"]),
-                       ("--n", ["0", "2.5"]), ("--formats", ["gif", ",,", ""]),
-                       ("--out", [str(a_file), "/proc/ftsc-no/out", ""])):
+    for flag, vals in (
+        ("--periods", ["0", "-1e-3", "1e-3,abc", "", "1e-3,,1e-4", "5", "1,2,3,4,5,6,7"]),
+        ("--T", ["0", "abc", "-1"]),
+        ("--substeps", ["0", "1.5"]),
+        ("--method", ["rk45"]),
+        ("--deadline", ["0", "nan"]),
+        ("--deadline-dt", ["0", "inf"]),
+        ("--radius", ["0", "-1"]),
+        ("--n", ["0", "2.5"]),
+        ("--formats", ["gif", ",,", ""]),
+        ("--out", [str(a_file), "/proc/ftsc-no/out", ""]),
+    ):
         for v in vals:
             cases.append(st + [flag, v])
     cases += [["study"], ["study", "nosuch"], st + ["--nosuchflag"]]
     # --params FILE.json
-    for name, text in (("notjson", "{"), ("list", "[1, 2]"), ("partial", '{"params": {"k1": 10}}'),
-                       ("badvalue", '{"k1": "ten", "k2": 50}'), ("nested", '{"params": [1]}'), ("empty", "")):
+    for name, text in (
+        ("notjson", "{"),
+        ("list", "[1, 2]"),
+        ("partial", '{"params": {"k1": 10}}'),
+        ("badvalue", '{"k1": "ten", "k2": 50}'),
+        ("nested", '{"params": [1]}'),
+        ("empty", ""),
+    ):
         f = tmp / f"params_{name}.json"
         f.write_text(text)
         for sub, base in subs.items():
             cases.append([sub, *base, "--params", str(f)])
-    cases += [["bounds", "--params", str(tmp / "no-such.json")], ["bounds", "--params", str(a_dir)],
-              ["bounds", "--params"]]
+    cases += [
+        ["bounds", "--params", str(tmp / "no-such.json")],
+        ["bounds", "--params", str(a_dir)],
+        ["bounds", "--params"],
+    ]
     cases += [[], ["nosuchcommand"], ["bounds", "--nosuchflag"], ["--version-x"], ["bounds", "--k1"]]
     return cases
 
@@ -150,7 +231,7 @@ def run_cli(argv):
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
         try:
             rc = main(argv)
-        except SystemExit as e:      # argparse --help/--version only
+        except SystemExit as e:  # argparse --help/--version only
             rc = e.code
         except BaseException as e:  # noqa: BLE001 - a traceback is what this corpus looks for
             rc, exc = None, e
@@ -177,103 +258,208 @@ def api_cases():
     def add(label, fn):
         cases.append((label, fn))
 
-    bad_vectors = {"short": [1, 2], "long": [1, 2, 3, 4], "nan": [np.nan, 0, 0], "inf": [np.inf, 0, 0],
-                   "complex": np.array([1 + 1j, 0, 0]), "string": ["a", "b", "c"], "matrix": np.ones((3, 3)),
-                   "scalar": 1.0, "none-inside": [None, 1, 2], "bool-array": np.array([True, False, True], dtype=object)}
+    bad_vectors = {
+        "short": [1, 2],
+        "long": [1, 2, 3, 4],
+        "nan": [np.nan, 0, 0],
+        "inf": [np.inf, 0, 0],
+        "complex": np.array([1 + 1j, 0, 0]),
+        "string": ["a", "b", "c"],
+        "matrix": np.ones((3, 3)),
+        "scalar": 1.0,
+        "none-inside": [None, 1, 2],
+        "bool-array": np.array([True, False, True], dtype=object),
+    }
     for name, v in bad_vectors.items():
         add(f"simulate x1_0 {name}", lambda v=v: ftsc.simulate(plant, sync, P.observer, v, x2, **ok))
         add(f"simulate x2_0 {name}", lambda v=v: ftsc.simulate(plant, sync, P.observer, x1, v, **ok))
         add(f"simulate z0_0 {name}", lambda v=v: ftsc.simulate(plant, sync, P.observer, x1, x2, z0_0=v, **ok))
         add(f"simulate z1_0 {name}", lambda v=v: ftsc.simulate(plant, sync, P.observer, x1, x2, z1_0=v, **ok))
-    for name, (T, dt) in {"T=0": (0, 1e-3), "dt=0": (1, 0), "dt>T": (1, 2), "T/dt not integer": (1, 0.3),
-                          "T nan": (np.nan, 1e-3), "dt inf": (1, np.inf), "T str": ("1", 1e-3),
-                          "dt bool": (1, True), "T complex": (1 + 0j, 1e-3), "T array": ([1.0], 1e-3),
-                          "huge memory": (1e9, 1e-4), "T negative": (-1, 1e-3)}.items():
+    for name, (T, dt) in {
+        "T=0": (0, 1e-3),
+        "dt=0": (1, 0),
+        "dt>T": (1, 2),
+        "T/dt not integer": (1, 0.3),
+        "T nan": (np.nan, 1e-3),
+        "dt inf": (1, np.inf),
+        "T str": ("1", 1e-3),
+        "dt bool": (1, True),
+        "T complex": (1 + 0j, 1e-3),
+        "T array": ([1.0], 1e-3),
+        "huge memory": (1e9, 1e-4),
+        "T negative": (-1, 1e-3),
+    }.items():
         add(f"simulate {name}", lambda T=T, dt=dt: ftsc.simulate(plant, sync, P.observer, x1, x2, T=T, dt=dt))
-    for name, kw in {"method": dict(method="rk45"), "method None": dict(method=None),
-                     "save_every 0": dict(save_every=0), "save_every -3": dict(save_every=-3),
-                     "save_every 1.5": dict(save_every=1.5), "save_every True": dict(save_every=True),
-                     "save_every str": dict(save_every="2")}.items():
+    for name, kw in {
+        "method": dict(method="rk45"),
+        "method None": dict(method=None),
+        "save_every 0": dict(save_every=0),
+        "save_every -3": dict(save_every=-3),
+        "save_every 1.5": dict(save_every=1.5),
+        "save_every True": dict(save_every=True),
+        "save_every str": dict(save_every="2"),
+    }.items():
         add(f"simulate {name}", lambda kw=kw: ftsc.simulate(plant, sync, P.observer, x1, x2, **ok, **kw))
-    for name, (pl, ct, ob) in {"plant None": (None, sync, P.observer), "plant str": ("table2", sync, P.observer),
-                               "controller None": (plant, None, P.observer), "controller str": (plant, "sync", P.observer),
-                               "controller law fn": (plant, sync.law, P.observer),
-                               "observer None": (plant, sync, None), "observer False": (plant, sync, False),
-                               "observer params": (plant, sync, P), "observer array": (plant, sync, [10, 50, 20, 1.2])}.items():
+    for name, (pl, ct, ob) in {
+        "plant None": (None, sync, P.observer),
+        "plant str": ("table2", sync, P.observer),
+        "controller None": (plant, None, P.observer),
+        "controller str": (plant, "sync", P.observer),
+        "controller law fn": (plant, sync.law, P.observer),
+        "observer None": (plant, sync, None),
+        "observer False": (plant, sync, False),
+        "observer params": (plant, sync, P),
+        "observer array": (plant, sync, [10, 50, 20, 1.2]),
+    }.items():
         add(f"simulate {name}", lambda pl=pl, ct=ct, ob=ob: ftsc.simulate(pl, ct, ob, x1, x2, **ok))
     X1, X2 = np.ones((2, 3)), np.zeros((2, 3))
-    for name, kw in {"save_every 0": dict(save_every=0), "save_every -3": dict(save_every=-3),
-                     "save_every 1.5": dict(save_every=1.5), "keep 0.5": dict(keep=[0.5]), "keep 7": dict(keep=[7]),
-                     "keep -1": dict(keep=[-1]), "keep str": dict(keep="0"), "keep repeated": dict(keep=[0, 0]),
-                     "threads 0": dict(threads=0), "threads 1.5": dict(threads=1.5),
-                     "controller_params zeros": dict(controller_params=np.zeros((2, 11))),
-                     "controller_params short": dict(controller_params=np.zeros((2, 3))),
-                     "controller_params nan": dict(controller_params=np.full((2, 11), np.nan)),
-                     "controller_params one row": dict(controller_params=sync.cp[None]),
-                     "disturbance_params short": dict(disturbance_params=np.zeros((2, 2))),
-                     "disturbance_params inf": dict(disturbance_params=np.full((2, 12), np.inf)),
-                     "tol 0": dict(tol=0.0), "observer_tol nan": dict(observer_tol=np.nan),
-                     "z1_0 shape": dict(z1_0=np.zeros((3, 3)))}.items():
+    for name, kw in {
+        "save_every 0": dict(save_every=0),
+        "save_every -3": dict(save_every=-3),
+        "save_every 1.5": dict(save_every=1.5),
+        "keep 0.5": dict(keep=[0.5]),
+        "keep 7": dict(keep=[7]),
+        "keep -1": dict(keep=[-1]),
+        "keep str": dict(keep="0"),
+        "keep repeated": dict(keep=[0, 0]),
+        "threads 0": dict(threads=0),
+        "threads 1.5": dict(threads=1.5),
+        "controller_params zeros": dict(controller_params=np.zeros((2, 11))),
+        "controller_params short": dict(controller_params=np.zeros((2, 3))),
+        "controller_params nan": dict(controller_params=np.full((2, 11), np.nan)),
+        "controller_params one row": dict(controller_params=sync.cp[None]),
+        "disturbance_params short": dict(disturbance_params=np.zeros((2, 2))),
+        "disturbance_params inf": dict(disturbance_params=np.full((2, 12), np.inf)),
+        "tol 0": dict(tol=0.0),
+        "observer_tol nan": dict(observer_tol=np.nan),
+        "z1_0 shape": dict(z1_0=np.zeros((3, 3))),
+    }.items():
         add(f"simulate_batch {name}", lambda kw=kw: simulate_batch(plant, sync, P.observer, X1, X2, **ok, **kw))
-    for name, (a, b) in {"x1 1-D": (np.ones(3), X2), "x1 B=0": (np.ones((0, 3)), np.zeros((0, 3))),
-                         "x2 rows": (X1, np.zeros((3, 3))), "x1 n": (np.ones((2, 2)), np.zeros((2, 2))),
-                         "x1 None": (None, X2), "x1 complex": (X1 + 1j, X2)}.items():
+    for name, (a, b) in {
+        "x1 1-D": (np.ones(3), X2),
+        "x1 B=0": (np.ones((0, 3)), np.zeros((0, 3))),
+        "x2 rows": (X1, np.zeros((3, 3))),
+        "x1 n": (np.ones((2, 2)), np.zeros((2, 2))),
+        "x1 None": (None, X2),
+        "x1 complex": (X1 + 1j, X2),
+    }.items():
         add(f"simulate_batch {name}", lambda a=a, b=b: simulate_batch(plant, sync, P.observer, a, b, **ok))
     mc_ok = dict(T=10.0, dt=1e-3, progress=None)
-    for name, args in {"params str": (plant, "sync", "x", 2, 1.0), "params None": (plant, "sync", None, 2, 1.0),
-                       "plant None": (None, "sync", P, 2, 1.0), "controller pid": (plant, "pid", P, 2, 1.0),
-                       "controller int": (plant, 3, P, 2, 1.0), "n 0": (plant, "sync", P, 0, 1.0),
-                       "n 2.5": (plant, "sync", P, 2.5, 1.0), "n str": (plant, "sync", P, "2", 1.0),
-                       "radius 0": (plant, "sync", P, 2, 0.0), "radius nan": (plant, "sync", P, 2, np.nan),
-                       "n huge": (plant, "sync", P, 10**13, 1.0)}.items():
+    for name, args in {
+        "params str": (plant, "sync", "x", 2, 1.0),
+        "params None": (plant, "sync", None, 2, 1.0),
+        "plant None": (None, "sync", P, 2, 1.0),
+        "controller pid": (plant, "pid", P, 2, 1.0),
+        "controller int": (plant, 3, P, 2, 1.0),
+        "n 0": (plant, "sync", P, 0, 1.0),
+        "n 2.5": (plant, "sync", P, 2.5, 1.0),
+        "n str": (plant, "sync", P, "2", 1.0),
+        "radius 0": (plant, "sync", P, 2, 0.0),
+        "radius nan": (plant, "sync", P, 2, np.nan),
+        "n huge": (plant, "sync", P, 10**13, 1.0),
+    }.items():
         add(f"run_montecarlo {name}", lambda args=args: run_montecarlo(*args, **mc_ok))
-    for name, kw in {"sphere 'no'": dict(sphere="no"), "seed -1": dict(seed=-1), "seed 1.5": dict(seed=1.5),
-                     "chunk 0": dict(chunk=0), "T < bound": dict(T=5.0), "bound 0": dict(bound=0.0),
-                     "x2_radius -1": dict(x2_radius=-1.0), "z0_radius nan": dict(z0_radius=np.nan),
-                     "tol -1": dict(tol=-1.0), "scheduler bad port": dict(scheduler="tcp://127.0.0.1:99999"),
-                     "scheduler scheme": dict(scheduler="http://127.0.0.1:8786"), "wait 'yes'": dict(wait="yes"),
-                     "T/dt": dict(dt=3e-4)}.items():
+    for name, kw in {
+        "sphere 'no'": dict(sphere="no"),
+        "seed -1": dict(seed=-1),
+        "seed 1.5": dict(seed=1.5),
+        "chunk 0": dict(chunk=0),
+        "T < bound": dict(T=5.0),
+        "bound 0": dict(bound=0.0),
+        "x2_radius -1": dict(x2_radius=-1.0),
+        "z0_radius nan": dict(z0_radius=np.nan),
+        "tol -1": dict(tol=-1.0),
+        "scheduler bad port": dict(scheduler="tcp://127.0.0.1:99999"),
+        "scheduler scheme": dict(scheduler="http://127.0.0.1:8786"),
+        "wait 'yes'": dict(wait="yes"),
+        "T/dt": dict(dt=3e-4),
+    }.items():
         add(f"run_montecarlo {name}", lambda kw=kw: run_montecarlo(plant, "sync", P, 2, 1.0, **{**mc_ok, **kw}))
     other = ftsc.SynchronizedController(P.replace(alpha1=2.0).manifold, P.reaching)
-    add("run_montecarlo controller gains differ from params",
-        lambda: run_montecarlo(plant, other, P, 2, 1.0, **mc_ok))
-    add("run_montecarlo own law without bound",
-        lambda: run_montecarlo(plant, ftsc.Controller(sync.law, sync.cp, "mine"), P, 2, 1.0, **mc_ok))
-    for name, kw in {"n 0": dict(n_traj=0), "radius -1": dict(radius=-1.0), "sigma -1": dict(sigma=-1.0),
-                     "sphere 1": dict(sphere=1), "delta0 short": dict(delta0=[1.0])}.items():
+    add("run_montecarlo controller gains differ from params", lambda: run_montecarlo(plant, other, P, 2, 1.0, **mc_ok))
+    add(
+        "run_montecarlo own law without bound",
+        lambda: run_montecarlo(plant, ftsc.Controller(sync.law, sync.cp, "mine"), P, 2, 1.0, **mc_ok),
+    )
+    for name, kw in {
+        "n 0": dict(n_traj=0),
+        "radius -1": dict(radius=-1.0),
+        "sigma -1": dict(sigma=-1.0),
+        "sphere 1": dict(sphere=1),
+        "delta0 short": dict(delta0=[1.0]),
+    }.items():
         base = dict(n_traj=2, radius=1.0, n=3)
         add(f"sample_initial_states {name}", lambda kw=kw, base=base: sample_initial_states(**{**base, **kw}))
-    for name, args, kw in (("params None", (None, 3), {}), ("params str", ("x", 3), {}),
-                           ("deadline 0", (P, 0), {}), ("deadline nan", (P, np.nan), {}),
-                           ("deadline str", (P, "3"), {}), ("share 1", (P, 3), dict(observer_share=1.0)),
-                           ("share 0", (P, 3), dict(observer_share=0.0)), ("share str", (P, 3), dict(observer_share="x")),
-                           ("plant delta", (P, 3), dict(plant=ftsc.table2_plant(
-                               ftsc.SinusoidalDisturbance([0, 0, 0], [5, 5, 5], [9, 9, 9], [0, 0, 0]))))):
+    for name, args, kw in (
+        ("params None", (None, 3), {}),
+        ("params str", ("x", 3), {}),
+        ("deadline 0", (P, 0), {}),
+        ("deadline nan", (P, np.nan), {}),
+        ("deadline str", (P, "3"), {}),
+        ("share 1", (P, 3), dict(observer_share=1.0)),
+        ("share 0", (P, 3), dict(observer_share=0.0)),
+        ("share str", (P, 3), dict(observer_share="x")),
+        (
+            "plant delta",
+            (P, 3),
+            dict(plant=ftsc.table2_plant(ftsc.SinusoidalDisturbance([0, 0, 0], [5, 5, 5], [9, 9, 9], [0, 0, 0]))),
+        ),
+    ):
         add(f"design_for_deadline {name}", lambda args=args, kw=kw: design_for_deadline(*args, **kw))
-    for name, kw in {"discretization exact": dict(discretization="exact"), "discretization None":
-                     dict(discretization=None), "substeps 0": dict(substeps=0), "substeps 2.5": dict(substeps=2.5),
-                     "substeps True": dict(substeps=True), "substeps huge": dict(substeps=10**9),
-                     "method rk45 implicit": dict(method="rk45", discretization="implicit")}.items():
+    for name, kw in {
+        "discretization exact": dict(discretization="exact"),
+        "discretization None": dict(discretization=None),
+        "substeps 0": dict(substeps=0),
+        "substeps 2.5": dict(substeps=2.5),
+        "substeps True": dict(substeps=True),
+        "substeps huge": dict(substeps=10**9),
+        "method rk45 implicit": dict(method="rk45", discretization="implicit"),
+    }.items():
         add(f"simulate {name}", lambda kw=kw: ftsc.simulate(plant, sync, P.observer, x1, x2, **ok, **kw))
         add(f"simulate_batch {name}", lambda kw=kw: simulate_batch(plant, sync, P.observer, X1, X2, **ok, **kw))
         add(f"run_montecarlo {name}", lambda kw=kw: run_montecarlo(plant, "sync", P, 2, 1.0, **{**mc_ok, **kw}))
-    for name, kw in {"dt without radius": dict(dt=1e-4), "radius without dt": dict(radius=10.0),
-                     "dt 0": dict(dt=0.0, radius=1.0), "radius -1": dict(dt=1e-4, radius=-1.0),
-                     "x2_radius nan": dict(dt=1e-4, radius=1.0, x2_radius=np.nan)}.items():
+    for name, kw in {
+        "dt without radius": dict(dt=1e-4),
+        "radius without dt": dict(radius=10.0),
+        "dt 0": dict(dt=0.0, radius=1.0),
+        "radius -1": dict(dt=1e-4, radius=-1.0),
+        "x2_radius nan": dict(dt=1e-4, radius=1.0, x2_radius=np.nan),
+    }.items():
         add(f"design_for_deadline {name}", lambda kw=kw: design_for_deadline(P, 3.0, **kw))
     from ftsc.sampling import sampling_study, write_sampling
-    for name, kw in {"periods empty": dict(periods=[]), "periods str": dict(periods="1e-3"),
-                     "periods 0": dict(periods=[0.0]), "periods > T/10": dict(periods=[5.0]),
-                     "substeps 0": dict(substeps=0), "method rk45": dict(method="rk45"),
-                     "x1_0 short": dict(x1_0=[1, 2]), "deadline_n 0": dict(deadline_n=0),
-                     "deadline nan": dict(deadline=np.nan)}.items():
+
+    for name, kw in {
+        "periods empty": dict(periods=[]),
+        "periods str": dict(periods="1e-3"),
+        "periods 0": dict(periods=[0.0]),
+        "periods > T/10": dict(periods=[5.0]),
+        "substeps 0": dict(substeps=0),
+        "method rk45": dict(method="rk45"),
+        "x1_0 short": dict(x1_0=[1, 2]),
+        "deadline_n 0": dict(deadline_n=0),
+        "deadline nan": dict(deadline=np.nan),
+    }.items():
         add(f"sampling_study {name}", lambda kw=kw: sampling_study(**kw))
     add("write_sampling formats gif", lambda: write_sampling(tempfile.gettempdir(), formats=("gif",)))
     add("write_sampling out None", lambda: write_sampling(None))
     flat = P.to_flat()
     flat.pop("eps")
-    for k, v in {"k1": 0, "k2": -1, "k3": 0.1, "lam": 1.0, "alpha1": 0, "p1": 0.5, "g1": 4.0, "p2": 1.0,
-                 "g2": 1.0, "sigma": -1, "delta": -1, "beta2": np.nan, "k1 ": "ten", "alpha2": 1 + 1j}.items():
+    for k, v in {
+        "k1": 0,
+        "k2": -1,
+        "k3": 0.1,
+        "lam": 1.0,
+        "alpha1": 0,
+        "p1": 0.5,
+        "g1": 4.0,
+        "p2": 1.0,
+        "g2": 1.0,
+        "sigma": -1,
+        "delta": -1,
+        "beta2": np.nan,
+        "k1 ": "ten",
+        "alpha2": 1 + 1j,
+    }.items():
         kw = dict(flat, **{k.strip(): v})
         add(f"controller_bound {k.strip()}={v!r}", lambda kw=kw: ftsc.controller_bound(**kw))
     for k, v in {"alpha": 0, "beta": -1, "p*chi >= 1": None, "g*chi <= 1": None, "chi str": "x"}.items():
@@ -287,74 +473,78 @@ def api_cases():
         else:
             args[k] = v
         add(f"gamma {k}", lambda args=args: ftsc.gamma(**args))
-    for name, fn in {"ObserverGains str": lambda: ftsc.ObserverGains("a", 1, 1, 2),
-                     "ObserverGains bool": lambda: ftsc.ObserverGains(True, 50, 20, 1.2),
-                     "ObserverGains array": lambda: ftsc.ObserverGains([1, 2], 50, 20, 1.2),
-                     "SlidingManifold p1": lambda: ftsc.SlidingManifold(1, 0.2, 1.2, 1.5, 1e-4),
-                     "ReachingLaw g2": lambda: ftsc.ReachingLaw(5, 0.2, 0.5, 0.9),
-                     "DisturbanceBounds sigma": lambda: ftsc.DisturbanceBounds(-1, 0.5),
-                     "FTSCParams observer int": lambda: ftsc.FTSCParams(1, P.manifold, P.reaching, P.disturbance),
-                     "replace unknown": lambda: P.replace(kk=1),
-                     "from_flat missing": lambda: ftsc.FTSCParams.from_flat(k1=1.0),
-                     "parse_number": lambda: __import__("ftsc.params").params.parse_number("1/0"),
-                     "table2 sigma": lambda: ftsc.table2(sigma=-1.0)}.items():
+    for name, fn in {
+        "ObserverGains str": lambda: ftsc.ObserverGains("a", 1, 1, 2),
+        "ObserverGains bool": lambda: ftsc.ObserverGains(True, 50, 20, 1.2),
+        "ObserverGains array": lambda: ftsc.ObserverGains([1, 2], 50, 20, 1.2),
+        "SlidingManifold p1": lambda: ftsc.SlidingManifold(1, 0.2, 1.2, 1.5, 1e-4),
+        "ReachingLaw g2": lambda: ftsc.ReachingLaw(5, 0.2, 0.5, 0.9),
+        "DisturbanceBounds sigma": lambda: ftsc.DisturbanceBounds(-1, 0.5),
+        "FTSCParams observer int": lambda: ftsc.FTSCParams(1, P.manifold, P.reaching, P.disturbance),
+        "replace unknown": lambda: P.replace(kk=1),
+        "from_flat missing": lambda: ftsc.FTSCParams.from_flat(k1=1.0),
+        "parse_number": lambda: __import__("ftsc.params").params.parse_number("1/0"),
+        "table2 sigma": lambda: ftsc.table2(sigma=-1.0),
+    }.items():
         add(name, fn)
     f0, G0, d = plant.f0, plant.G0, plant.disturbance
-    for name, fn in {"AffinePlant n 0": lambda: ftsc.AffinePlant(0, f0, G0, d),
-                     "AffinePlant n 2.5": lambda: ftsc.AffinePlant(2.5, f0, G0, d),
-                     "AffinePlant n True": lambda: ftsc.AffinePlant(True, f0, G0, d),
-                     "AffinePlant n str": lambda: ftsc.AffinePlant("3", f0, G0, d),
-                     "AffinePlant f0 not callable": lambda: ftsc.AffinePlant(3, 1.0, G0, d),
-                     "AffinePlant disturbance arity": lambda: ftsc.AffinePlant(3, f0, G0, lambda t: 0),
-                     "AffinePlant f0 params short": lambda: ftsc.AffinePlant(3, f0, G0, d, [1.0], plant.G0_params,
-                                                                             plant.disturbance_params),
-                     "AffinePlant G0 params short": lambda: ftsc.AffinePlant(3, f0, G0, d, plant.f0_params, [2.0],
-                                                                             plant.disturbance_params),
-                     "AffinePlant params complex": lambda: ftsc.AffinePlant(3, f0, G0, d, plant.f0_params + 1j),
-                     "AffinePlant params 2-D": lambda: ftsc.AffinePlant(3, f0, G0, d, np.ones((2, 2))),
-                     "AffinePlant delta_bound -1": lambda: ftsc.AffinePlant(3, f0, G0, d, plant.f0_params,
-                                                                            plant.G0_params, plant.disturbance_params,
-                                                                            delta_bound=-1.0),
-                     "AffinePlant G0_constant 'yes'": lambda: ftsc.AffinePlant(3, f0, G0, d, plant.f0_params,
-                                                                               plant.G0_params,
-                                                                               plant.disturbance_params,
-                                                                               G0_constant="yes"),
-                     "AffinePlant name int": lambda: ftsc.AffinePlant(3, f0, G0, d, plant.f0_params, plant.G0_params,
-                                                                      plant.disturbance_params, name=3),
-                     "linear_plant G0 singular": lambda: ftsc.linear_plant(A1=[1, 1], G0=[[1, 1], [1, 1]]),
-                     "linear_plant A1 shape": lambda: ftsc.linear_plant(A1=np.ones((2, 3))),
-                     "linear_plant A2 length": lambda: ftsc.linear_plant(A1=[1, 2], A2=[1, 2, 3]),
-                     "linear_plant c length": lambda: ftsc.linear_plant(A1=[1, 2], c=[1, 2, 3]),
-                     "linear_plant nan": lambda: ftsc.linear_plant(A1=[np.nan, 1]),
-                     "linear_plant disturbance n": lambda: ftsc.linear_plant(A1=[1, 2],
-                                                                             disturbance=ftsc.table2_disturbance()),
-                     "linear_plant disturbance type": lambda: ftsc.linear_plant(A1=[1, 2], disturbance="sin"),
-                     "SinusoidalDisturbance lengths": lambda: ftsc.SinusoidalDisturbance([1, 2], [1, 2, 3], 0, 0),
-                     "SinusoidalDisturbance nan": lambda: ftsc.SinusoidalDisturbance([np.nan], 0, 0, 0),
-                     "from_functions f0 not callable": lambda: ftsc.AffinePlant.from_functions(2, 3, np.eye),
-                     "from_functions n 0": lambda: ftsc.AffinePlant.from_functions(0, lambda *a: 0, lambda *a: 0),
-                     "Controller law": lambda: ftsc.Controller(3.0),
-                     "Controller constants complex": lambda: ftsc.Controller(sync.law, [1j]),
-                     "Controller constants 2-D": lambda: ftsc.Controller(sync.law, np.ones((2, 2))),
-                     "Controller name": lambda: ftsc.Controller(sync.law, [1.0], name=""),
-                     "SynchronizedController manifold": lambda: ftsc.SynchronizedController(P.reaching, P.reaching),
-                     "from_params str": lambda: ftsc.SynchronizedController.from_params("table2"),
-                     "table2_controller kind": lambda: ftsc.table2_controller("pid"),
-                     "controller.v shape": lambda: sync.v([1, 2, 3], [1, 2], [0, 0, 0], [0, 0, 0]),
-                     "controller.v nan": lambda: sync.v([np.nan, 2, 3], [1, 2, 0], [0, 0, 0], [0, 0, 0]),
-                     "sig_n scalar": lambda: ftsc.sig_n(1.0, 0.5),
-                     "sig_n exponent -1": lambda: ftsc.sig_n([1.0, 2.0], -1),
-                     "sig_n exponent str": lambda: ftsc.sig_n([1.0, 2.0], "0.5"),
-                     "sig_c nan": lambda: ftsc.sig_c([np.nan], 0.5),
-                     "sign_c str": lambda: ftsc.sign_c("abc"),
-                     "observer_rhs shapes": lambda: ftsc.observer_rhs([0, 0], [0], [0, 0], [0, 0], P.observer),
-                     "observer_rhs gains": lambda: ftsc.observer_rhs([0.0], [0.0], [0.0], [0.0], P),
-                     "settling_times tol 0": lambda: ftsc.metrics.settling_times([0, 1], np.ones((2, 1)), 0.0),
-                     "relative tol 2": lambda: ftsc.metrics.relative_settling_times(None, 2.0),
-                     "plot_response list of ints": lambda: ftsc.plots.plot_response([1, 2]),
-                     "SimulationResult.load missing": lambda: ftsc.SimulationResult.load("/nonexistent/x.npz"),
-                     "SimulationResult.save to folder": lambda: _saved_result().save("/proc"),
-                     }.items():
+    for name, fn in {
+        "AffinePlant n 0": lambda: ftsc.AffinePlant(0, f0, G0, d),
+        "AffinePlant n 2.5": lambda: ftsc.AffinePlant(2.5, f0, G0, d),
+        "AffinePlant n True": lambda: ftsc.AffinePlant(True, f0, G0, d),
+        "AffinePlant n str": lambda: ftsc.AffinePlant("3", f0, G0, d),
+        "AffinePlant f0 not callable": lambda: ftsc.AffinePlant(3, 1.0, G0, d),
+        "AffinePlant disturbance arity": lambda: ftsc.AffinePlant(3, f0, G0, lambda t: 0),
+        "AffinePlant f0 params short": lambda: ftsc.AffinePlant(
+            3, f0, G0, d, [1.0], plant.G0_params, plant.disturbance_params
+        ),
+        "AffinePlant G0 params short": lambda: ftsc.AffinePlant(
+            3, f0, G0, d, plant.f0_params, [2.0], plant.disturbance_params
+        ),
+        "AffinePlant params complex": lambda: ftsc.AffinePlant(3, f0, G0, d, plant.f0_params + 1j),
+        "AffinePlant params 2-D": lambda: ftsc.AffinePlant(3, f0, G0, d, np.ones((2, 2))),
+        "AffinePlant delta_bound -1": lambda: ftsc.AffinePlant(
+            3, f0, G0, d, plant.f0_params, plant.G0_params, plant.disturbance_params, delta_bound=-1.0
+        ),
+        "AffinePlant G0_constant 'yes'": lambda: ftsc.AffinePlant(
+            3, f0, G0, d, plant.f0_params, plant.G0_params, plant.disturbance_params, G0_constant="yes"
+        ),
+        "AffinePlant name int": lambda: ftsc.AffinePlant(
+            3, f0, G0, d, plant.f0_params, plant.G0_params, plant.disturbance_params, name=3
+        ),
+        "linear_plant G0 singular": lambda: ftsc.linear_plant(A1=[1, 1], G0=[[1, 1], [1, 1]]),
+        "linear_plant A1 shape": lambda: ftsc.linear_plant(A1=np.ones((2, 3))),
+        "linear_plant A2 length": lambda: ftsc.linear_plant(A1=[1, 2], A2=[1, 2, 3]),
+        "linear_plant c length": lambda: ftsc.linear_plant(A1=[1, 2], c=[1, 2, 3]),
+        "linear_plant nan": lambda: ftsc.linear_plant(A1=[np.nan, 1]),
+        "linear_plant disturbance n": lambda: ftsc.linear_plant(A1=[1, 2], disturbance=ftsc.table2_disturbance()),
+        "linear_plant disturbance type": lambda: ftsc.linear_plant(A1=[1, 2], disturbance="sin"),
+        "SinusoidalDisturbance lengths": lambda: ftsc.SinusoidalDisturbance([1, 2], [1, 2, 3], 0, 0),
+        "SinusoidalDisturbance nan": lambda: ftsc.SinusoidalDisturbance([np.nan], 0, 0, 0),
+        "from_functions f0 not callable": lambda: ftsc.AffinePlant.from_functions(2, 3, np.eye),
+        "from_functions n 0": lambda: ftsc.AffinePlant.from_functions(0, lambda *a: 0, lambda *a: 0),
+        "Controller law": lambda: ftsc.Controller(3.0),
+        "Controller constants complex": lambda: ftsc.Controller(sync.law, [1j]),
+        "Controller constants 2-D": lambda: ftsc.Controller(sync.law, np.ones((2, 2))),
+        "Controller name": lambda: ftsc.Controller(sync.law, [1.0], name=""),
+        "SynchronizedController manifold": lambda: ftsc.SynchronizedController(P.reaching, P.reaching),
+        "from_params str": lambda: ftsc.SynchronizedController.from_params("table2"),
+        "table2_controller kind": lambda: ftsc.table2_controller("pid"),
+        "controller.v shape": lambda: sync.v([1, 2, 3], [1, 2], [0, 0, 0], [0, 0, 0]),
+        "controller.v nan": lambda: sync.v([np.nan, 2, 3], [1, 2, 0], [0, 0, 0], [0, 0, 0]),
+        "sig_n scalar": lambda: ftsc.sig_n(1.0, 0.5),
+        "sig_n exponent -1": lambda: ftsc.sig_n([1.0, 2.0], -1),
+        "sig_n exponent str": lambda: ftsc.sig_n([1.0, 2.0], "0.5"),
+        "sig_c nan": lambda: ftsc.sig_c([np.nan], 0.5),
+        "sign_c str": lambda: ftsc.sign_c("abc"),
+        "observer_rhs shapes": lambda: ftsc.observer_rhs([0, 0], [0], [0, 0], [0, 0], P.observer),
+        "observer_rhs gains": lambda: ftsc.observer_rhs([0.0], [0.0], [0.0], [0.0], P),
+        "settling_times tol 0": lambda: ftsc.metrics.settling_times([0, 1], np.ones((2, 1)), 0.0),
+        "relative tol 2": lambda: ftsc.metrics.relative_settling_times(None, 2.0),
+        "plot_response list of ints": lambda: ftsc.plots.plot_response([1, 2]),
+        "SimulationResult.load missing": lambda: ftsc.SimulationResult.load("/nonexistent/x.npz"),
+        "SimulationResult.save to folder": lambda: _saved_result().save("/proc"),
+    }.items():
         add(name, fn)
     return cases
 
@@ -363,8 +553,9 @@ def _saved_result():
     import ftsc
 
     P = ftsc.table2()
-    return ftsc.simulate(ftsc.table2_plant(), ftsc.table2_controller("sync"), P.observer, [1, 2, 3], [0, 0, 0],
-                         T=0.01, dt=1e-3)
+    return ftsc.simulate(
+        ftsc.table2_plant(), ftsc.table2_controller("sync"), P.observer, [1, 2, 3], [0, 0, 0], T=0.01, dt=1e-3
+    )
 
 
 def run_api(thunk):
@@ -383,9 +574,12 @@ def run_api(thunk):
 
 def main():
     import matplotlib
+
     matplotlib.use("Agg")
-    counts = {"cli": {"tried": 0, "clean": 0, "traceback": 0, "accepted": 0},
-              "api": {"tried": 0, "clean": 0, "traceback": 0, "accepted": 0}}
+    counts = {
+        "cli": {"tried": 0, "clean": 0, "traceback": 0, "accepted": 0},
+        "api": {"tried": 0, "clean": 0, "traceback": 0, "accepted": 0},
+    }
     bad = []
     with tempfile.TemporaryDirectory() as d:
         cwd = os.getcwd()
@@ -420,8 +614,10 @@ def main():
 if __name__ == "__main__":
     c, b = main()
     for where, v in c.items():
-        print(f"{where}: {v['tried']} cases tried, {v['clean']} clean errors, {v['traceback']} tracebacks, "
-              f"{v['accepted']} silently accepted")
+        print(
+            f"{where}: {v['tried']} cases tried, {v['clean']} clean errors, {v['traceback']} tracebacks, "
+            f"{v['accepted']} silently accepted"
+        )
     for x in b:
         print("NOT CLEAN:", *x)
     sys.exit(1 if b else 0)

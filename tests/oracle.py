@@ -32,24 +32,28 @@ def sig(x, a):
 
 def sync_law(x1, x2, zhat, f0, eps=EPS):
     """v of (28): u = -G0^-1 v, with the switching manifold (29)-(30) and (41)-(43)."""
-    l1 = A1 * (4 / 3 - P1 / 3) * eps ** (P1 - 1) + B1 * (4 / 3 - G1 / 3) * eps ** (G1 - 1)      # (35)
-    l2 = A1 * (P1 / 3 - 1 / 3) * eps ** (P1 - 4) + B1 * (G1 / 3 - 1 / 3) * eps ** (G1 - 4)      # (36)
+    l1 = A1 * (4 / 3 - P1 / 3) * eps ** (P1 - 1) + B1 * (4 / 3 - G1 / 3) * eps ** (G1 - 1)  # (35)
+    l2 = A1 * (P1 / 3 - 1 / 3) * eps ** (P1 - 4) + B1 * (G1 / 3 - 1 / 3) * eps ** (G1 - 4)  # (36)
     r = np.linalg.norm(x1)
-    rho2 = A1 * r ** (P1 - 1) + B1 * r ** (G1 - 1) if r > 0 else 0.0                           # (34)
-    s_star = x2 + rho2 * x1                                                                     # (32)
+    rho2 = A1 * r ** (P1 - 1) + B1 * r ** (G1 - 1) if r > 0 else 0.0  # (34)
+    s_star = x2 + rho2 * x1  # (32)
     if np.all(s_star == 0):
         s_s = rho2 * x1
-        J = (A1 ** 2 * P1 * r ** (2 * P1 - 2) + B1 ** 2 * G1 * r ** (2 * G1 - 2)
-             + A1 * B1 * (P1 + G1) * r ** (P1 + G1 - 2)) * x1 if r > 0 else 0 * x1              # (43)
-        ds = -J                                                                                 # (41), -J
+        J = (
+            (A1**2 * P1 * r ** (2 * P1 - 2) + B1**2 * G1 * r ** (2 * G1 - 2) + A1 * B1 * (P1 + G1) * r ** (P1 + G1 - 2))
+            * x1
+            if r > 0
+            else 0 * x1
+        )  # (43)
+        ds = -J  # (41), -J
     elif r > eps:
-        rho1 = A1 * (P1 - 1) * r ** (P1 - 3) + B1 * (G1 - 1) * r ** (G1 - 3)                     # (33)
-        s_s = rho2 * x1                                                                         # (29)
-        ds = rho1 * x1 * (x1 @ x2) + rho2 * x2                                                  # (30)
+        rho1 = A1 * (P1 - 1) * r ** (P1 - 3) + B1 * (G1 - 1) * r ** (G1 - 3)  # (33)
+        s_s = rho2 * x1  # (29)
+        ds = rho1 * x1 * (x1 @ x2) + rho2 * x2  # (30)
     else:
-        s_s = (l1 + l2 * r ** 3) * x1                                                           # (29), inner
-        ds = l1 * x2 + 3 * l2 * r * x1 * (x1 @ x2) + l2 * r ** 3 * x2                           # (30), inner
-    s = x2 + s_s                                                                                # (31)
+        s_s = (l1 + l2 * r**3) * x1  # (29), inner
+        ds = l1 * x2 + 3 * l2 * r * x1 * (x1 @ x2) + l2 * r**3 * x2  # (30), inner
+    s = x2 + s_s  # (31)
     rs = np.linalg.norm(s)
     reach = (A2 * rs ** (P2 - 1) + B2 * rs ** (G2 - 1)) * s if rs > 0 else 0 * s
     return reach + ds + f0 + zhat
@@ -57,15 +61,18 @@ def sync_law(x1, x2, zhat, f0, eps=EPS):
 
 def elementwise_law(x1, x2, zhat, f0, eps=EPS):
     """v of (44) with the switching law (45)-(48), (46) with its factor 2."""
-    l3 = (2 - P1) * A1 * eps ** (P1 - 1) + (2 - G1) * B1 * eps ** (G1 - 1)                       # (47)
-    l4 = (P1 - 1) * A1 * eps ** (P1 - 2) + (G1 - 1) * B1 * eps ** (G1 - 2)                       # (48)
+    l3 = (2 - P1) * A1 * eps ** (P1 - 1) + (2 - G1) * B1 * eps ** (G1 - 1)  # (47)
+    l4 = (P1 - 1) * A1 * eps ** (P1 - 2) + (G1 - 1) * B1 * eps ** (G1 - 2)  # (48)
     v = np.empty_like(x1)
     for i, (x, y) in enumerate(zip(x1, x2)):
         s_out = A1 * sig(x, P1) + B1 * sig(x, G1)
         if y + s_out == 0:
             s_s = s_out
-            ds = -(A1 ** 2 * P1 * sig(x, 2 * P1 - 1) + B1 ** 2 * G1 * sig(x, 2 * G1 - 1)
-                   + A1 * B1 * (P1 + G1) * sig(x, P1 + G1 - 1))
+            ds = -(
+                A1**2 * P1 * sig(x, 2 * P1 - 1)
+                + B1**2 * G1 * sig(x, 2 * G1 - 1)
+                + A1 * B1 * (P1 + G1) * sig(x, P1 + G1 - 1)
+            )
         elif abs(x) > eps:
             s_s = s_out
             ds = (A1 * P1 * abs(x) ** (P1 - 1) + B1 * G1 * abs(x) ** (G1 - 1)) * y
@@ -93,7 +100,7 @@ def run(law, x1, x2, z0=None, z1=None, *, dt, steps):
             break
         known = f0 + G0_DIAG * u
         e = z0 - x2
-        dz0 = -K1 * sig(e, 0.5) - K2 * sig(e, LAM) + known + z1                                 # (13), output error
+        dz0 = -K1 * sig(e, 0.5) - K2 * sig(e, LAM) + known + z1  # (13), output error
         dz1 = -K3 * np.sign(e)
         x1, x2, z0, z1 = x1 + dt * x2, x2 + dt * (known + disturbance(t)), z0 + dt * dz0, z1 + dt * dz1
     return {k: np.array(v) for k, v in out.items()}

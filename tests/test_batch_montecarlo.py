@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from ftsc import IdealEstimate, InputTypeError, InputValueError, table2
+from ftsc import table2
 from ftsc.batch import simulate_batch
 from ftsc.cli import main
 from ftsc.controllers import ElementwiseController, SynchronizedController
@@ -28,8 +28,7 @@ def test_batch_equals_single_trajectory_simulator(ctrl):
     X1 = rng.uniform(-20, 20, (6, 3))
     X2 = rng.uniform(-2, 2, (6, 3))
     Z1 = rng.normal(size=(6, 3))
-    br = simulate_batch(PLANT, ctrl, OBS, X1, X2, z1_0=Z1, T=6.0, dt=1e-4, keep=[0, 4], save_every=50,
-                        vectorized=False)
+    br = simulate_batch(PLANT, ctrl, OBS, X1, X2, z1_0=Z1, T=6.0, dt=1e-4, keep=[0, 4], save_every=50, vectorized=False)
     assert br.kernel == "scalar"
     for k in (0, 4):
         s = simulate(PLANT, ctrl, OBS, X1[k], X2[k], z1_0=Z1[k], T=6.0, dt=1e-4, save_every=50)
@@ -75,12 +74,13 @@ def test_sampling_seeded_and_independent_of_chunking():
         np.testing.assert_array_equal(x, np.concatenate([y1, y2]))
     assert np.all(np.linalg.norm(a[0], axis=1) <= 5.0)
     assert np.all(np.linalg.norm(a[3], axis=1) <= 0.5)
-    e0 = np.linalg.norm(a[2] - a[1], axis=1)          # the observer's initial error z0(0) - x2(0)
+    e0 = np.linalg.norm(a[2] - a[1], axis=1)  # the observer's initial error z0(0) - x2(0)
     assert np.all(e0 <= 2.0) and np.all(e0 > 0)
     s = sample_initial_states(5, 3.0, n=3, seed=1, sphere=True)
     np.testing.assert_allclose(np.linalg.norm(s[0], axis=1), 3.0)
-    assert not np.array_equal(sample_initial_states(3, 5.0, n=3, seed=1)[0],
-                              sample_initial_states(3, 5.0, n=3, seed=2)[0])
+    assert not np.array_equal(
+        sample_initial_states(3, 5.0, n=3, seed=1)[0], sample_initial_states(3, 5.0, n=3, seed=2)[0]
+    )
     # without a z0 error the first draws are those of the earlier sampling (x1, x2, z1 unchanged)
     z = sample_initial_states(3, 5.0, n=3, seed=1, sigma=0.5)
     np.testing.assert_array_equal(z[2], z[1])
@@ -118,22 +118,29 @@ def test_cli_montecarlo_json_keys(tmp_path, capsys):
 
 
 def test_cli_sweep(tmp_path, capsys):
-    assert main(["montecarlo", "--n", "4", "--sweep", "1,100", "--T", "8", "--bound", "8", "--json",
-                 "--out", str(tmp_path)]) == 0
+    assert (
+        main(
+            ["montecarlo", "--n", "4", "--sweep", "1,100", "--T", "8", "--bound", "8", "--json", "--out", str(tmp_path)]
+        )
+        == 0
+    )
     rows = json.loads(capsys.readouterr().out)["sweep"]
     assert [r["radius"] for r in rows] == [1.0, 100.0]
-    assert rows[1]["max_settling_time"] > rows[0]["max_settling_time"]   # rises toward the bound with R
+    assert rows[1]["max_settling_time"] > rows[0]["max_settling_time"]  # rises toward the bound with R
     assert (tmp_path / "sweep.png").exists()
 
 
-@pytest.mark.parametrize("argv,msg", [
-    (["--n", "0", "--radius", "1"], "must be >= 1"),
-    (["--n", "2.5", "--radius", "1"], "whole number"),
-    (["--n", "5", "--radius", "0"], "must be finite and > 0"),
-    (["--n", "5", "--radius", "-1"], "must be finite and > 0"),
-    (["--n", "5", "--radius", "1", "--k1", "3"], "k1 = 3 must exceed M*h"),
-    (["--n", "5"], "exactly one of --radius"),
-])
+@pytest.mark.parametrize(
+    "argv,msg",
+    [
+        (["--n", "0", "--radius", "1"], "must be >= 1"),
+        (["--n", "2.5", "--radius", "1"], "whole number"),
+        (["--n", "5", "--radius", "0"], "must be finite and > 0"),
+        (["--n", "5", "--radius", "-1"], "must be finite and > 0"),
+        (["--n", "5", "--radius", "1", "--k1", "3"], "k1 = 3 must exceed M*h"),
+        (["--n", "5"], "exactly one of --radius"),
+    ],
+)
 def test_cli_montecarlo_bad_input(argv, msg):
     r = subprocess.run([sys.executable, "-m", "ftsc.cli", "montecarlo", *argv], capture_output=True, text=True)
     assert r.returncode == 2 and msg in r.stderr and "Traceback" not in r.stderr

@@ -35,8 +35,9 @@ def _quad_lemma1(a, b, p, g, chi):
 
 @pytest.mark.parametrize("a", [1e-6, 1e-2, 1.0, 37.0, 1e6])
 @pytest.mark.parametrize("b", [1e-6, 0.2, 1e6])
-@pytest.mark.parametrize("p,g,chi", [(0.5, 1.5, 1.0), (7 / 13, 15 / 9, 1.0), (0.3, 2.0, 1.5),
-                                      (0.9, 3.0, 0.6), (0.75, 1.1111, 1.0)])
+@pytest.mark.parametrize(
+    "p,g,chi", [(0.5, 1.5, 1.0), (7 / 13, 15 / 9, 1.0), (0.3, 2.0, 1.5), (0.9, 3.0, 0.6), (0.75, 1.1111, 1.0)]
+)
 def test_gamma_lemma1_matches_quadrature(a, b, p, g, chi):
     assert gamma(a, b, p, g, chi) == pytest.approx(_quad_lemma1(a, b, p, g, chi), rel=1e-7)
 
@@ -48,8 +49,7 @@ def test_gamma_closed_form_symmetric_exponents(mu, a, b):
     assert gamma(a, b, 1 - 1 / mu, 1 + 1 / mu) == pytest.approx(math.pi * mu / (2 * math.sqrt(a * b)), rel=1e-12)
 
 
-@given(st.floats(1e-3, 1e3), st.floats(1e-3, 1e3), st.floats(0.05, 0.95), st.floats(1.05, 4.0),
-       st.floats(1e-3, 1e3))
+@given(st.floats(1e-3, 1e3), st.floats(1e-3, 1e3), st.floats(0.05, 0.95), st.floats(1.05, 4.0), st.floats(1e-3, 1e3))
 @settings(max_examples=200, deadline=None)
 def test_gamma_time_scaling(a, b, p, g, k):
     # V' = -(k a V^p + k b V^g) runs k times faster
@@ -63,8 +63,7 @@ def test_gamma_lemma3_errata9_equivalence(a1, b1, p1, g1):
     assert gamma(a1, b1, p1, g1) == pytest.approx(gamma(2 * a1, 2 * b1, (1 + p1) / 2, (1 + g1) / 2), rel=1e-10)
 
 
-@given(st.floats(1e-4, 1e4), st.floats(1e-4, 1e4), st.floats(0.01, 0.99), st.floats(1.01, 5.0),
-       st.floats(0.3, 3.0))
+@given(st.floats(1e-4, 1e4), st.floats(1e-4, 1e4), st.floats(0.01, 0.99), st.floats(1.01, 5.0), st.floats(0.3, 3.0))
 @settings(max_examples=300, deadline=None)
 def test_gamma_strictly_below_polyakov(a, b, p, g, chi):
     # away from p*chi = 1 and g*chi = 1, where both bounds diverge and 1 - p*chi cancels
@@ -91,10 +90,17 @@ def test_polyakov_chi1_closed_form():
     assert polyakov_bound(2.0, 3.0, 0.5, 1.5) == pytest.approx(1 / (2 * 0.5) + 1 / (3 * 0.5))
 
 
-@pytest.mark.parametrize("kw,msg", [
-    (dict(alpha=0.0), "alpha"), (dict(beta=-1.0), "beta"), (dict(p=1.2), "p\\*chi"),
-    (dict(g=0.9), "g\\*chi"), (dict(alpha=np.nan), "finite"), (dict(chi=0.0), "chi"),
-])
+@pytest.mark.parametrize(
+    "kw,msg",
+    [
+        (dict(alpha=0.0), "alpha"),
+        (dict(beta=-1.0), "beta"),
+        (dict(p=1.2), "p\\*chi"),
+        (dict(g=0.9), "g\\*chi"),
+        (dict(alpha=np.nan), "finite"),
+        (dict(chi=0.0), "chi"),
+    ],
+)
 def test_gamma_rejects_lemma1_violations(kw, msg):
     args = dict(alpha=1.0, beta=1.0, p=0.5, g=1.5, chi=1.0)
     args.update(kw)
@@ -170,9 +176,14 @@ def test_fig7_ratio_above_one_and_unbounded_at_both_ends():
     assert np.all(ratio > 1)
     i_min = int(np.argmin(ratio))
     assert 0 < i_min < len(w) - 1
-    assert np.all(np.diff(ratio[:i_min]) < 0) and np.all(np.diff(ratio[i_min + 1:]) > 0)
+    assert np.all(np.diff(ratio[:i_min]) < 0) and np.all(np.diff(ratio[i_min + 1 :]) > 0)
     # grows without bound toward both ends: keeps growing past the plotted range
-    far = dict(flat, alpha1=np.array([1e-6, 1e6]), alpha2=np.array([1e-6, 1e6]),
-               beta1=np.array([1e6, 1e-6]), beta2=np.array([1e6, 1e-6]))
+    far = dict(
+        flat,
+        alpha1=np.array([1e-6, 1e6]),
+        alpha2=np.array([1e-6, 1e6]),
+        beta1=np.array([1e6, 1e-6]),
+        beta2=np.array([1e6, 1e-6]),
+    )
     r_far = classical_controller_bound(**far).T_c / controller_bound(**far).T_c
     assert r_far[0] > 10 * ratio[0] and r_far[1] > 10 * ratio[-1]

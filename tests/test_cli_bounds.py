@@ -30,11 +30,14 @@ def test_bounds_override_changes_result(capsys):
     assert out["gamma_c2"] == pytest.approx(2.1658807888516547 / 2)
 
 
-@pytest.mark.parametrize("argv,msg", [
-    (["bounds", "--k1", "5"], "k1 = 5 must exceed M*h"),
-    (["bounds", "--p1", "abc"], "not a number"),
-    (["bounds", "--g1", "5"], "g1 = 5 must satisfy 1 < g1 < 4"),
-])
+@pytest.mark.parametrize(
+    "argv,msg",
+    [
+        (["bounds", "--k1", "5"], "k1 = 5 must exceed M*h"),
+        (["bounds", "--p1", "abc"], "not a number"),
+        (["bounds", "--g1", "5"], "g1 = 5 must satisfy 1 < g1 < 4"),
+    ],
+)
 def test_bounds_invalid_exit_2_no_traceback(argv, msg):
     r = subprocess.run([sys.executable, "-m", "ftsc.cli", *argv], capture_output=True, text=True)
     assert r.returncode == 2
@@ -47,7 +50,7 @@ def test_bounds_json_stays_strict_when_a_bound_overflows(capsys):
     assert main(["bounds", "--json", "--alpha1", "1e-300"]) == 0
     text = capsys.readouterr().out
     assert "Infinity" not in text and "NaN" not in text
-    s = json.loads(text)                       # strict JSON: a non-finite bound is null, and said so
+    s = json.loads(text)  # strict JSON: a non-finite bound is null, and said so
     assert s["T_c_classical"] > 1e299 or s["T_c_classical"] is None
     main(["bounds", "--json", "--alpha1", "1e-320"])
     s = json.loads(capsys.readouterr().out)
@@ -55,11 +58,11 @@ def test_bounds_json_stays_strict_when_a_bound_overflows(capsys):
 
 
 def test_every_option_of_every_command_has_help_and_says_its_default():
-    from ftsc.cli import build_parser
-
     import argparse
 
-    def commands(parser, path=()):           # every command, subcommands (ftsc study sampling) included
+    from ftsc.cli import build_parser
+
+    def commands(parser, path=()):  # every command, subcommands (ftsc study sampling) included
         for a in parser._actions:
             if isinstance(a, argparse._SubParsersAction):
                 for name, p in a.choices.items():

@@ -17,7 +17,6 @@ from ftsc.controllers import (
     elementwise_switching_constants,
     switching_constants,
 )
-from ftsc.params import SlidingManifold
 
 P = table2()
 SYNC = SynchronizedController.from_params(P)
@@ -34,10 +33,15 @@ def _fd(fun, x1, x2, h):
     return (-f(2 * h) + 8 * f(h) - 8 * f(-h) + f(-2 * h)) / (12 * h)
 
 
-@pytest.mark.parametrize("ctrl,scale,branch", [
-    (BIG, 2.0, BRANCH_OUTER), (BIG, 0.2, BRANCH_INNER),
-    (SYNC, 3.0, BRANCH_OUTER), (SYNC, 5e-5, BRANCH_INNER),
-])
+@pytest.mark.parametrize(
+    "ctrl,scale,branch",
+    [
+        (BIG, 2.0, BRANCH_OUTER),
+        (BIG, 0.2, BRANCH_INNER),
+        (SYNC, 3.0, BRANCH_OUTER),
+        (SYNC, 5e-5, BRANCH_INNER),
+    ],
+)
 def test_eq30_is_time_derivative_of_eq29(ctrl, scale, branch):
     rng = np.random.default_rng(1)
     for _ in range(20):
@@ -47,7 +51,7 @@ def test_eq30_is_time_derivative_of_eq29(ctrl, scale, branch):
         s, ds, br = ctrl.switching_manifold(x1, x2)
         assert br == branch
         h = 1e-4 * np.linalg.norm(x1) / np.linalg.norm(x2)
-        fd = _fd(lambda x: ctrl.switching_manifold(x, x2)[0], x1, x2, h)
+        fd = _fd(lambda x, x2=x2: ctrl.switching_manifold(x, x2)[0], x1, x2, h)
         np.testing.assert_allclose(ds, fd, rtol=1e-6, atol=1e-9 * np.abs(ds).max())
 
 
@@ -62,7 +66,7 @@ def test_eq46_corrected_is_time_derivative_of_eq45(ctrl, scale):
         s, ds, br = ctrl.switching_manifold(x1, x2)
         assert list(br) == [BRANCH_INNER, BRANCH_INNER, BRANCH_OUTER, BRANCH_OUTER]
         h = 1e-4 * eps * 0.3 / np.abs(x2).max()
-        fd = _fd(lambda x: ctrl.switching_manifold(x, x2)[0], x1, x2, h)
+        fd = _fd(lambda x, x2=x2: ctrl.switching_manifold(x, x2)[0], x1, x2, h)
         np.testing.assert_allclose(ds, fd, rtol=1e-6, atol=1e-12)
 
 

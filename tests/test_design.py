@@ -15,8 +15,8 @@ def test_eq37_designed_bound_equals_deadline(deadline):
     p = table2()
     d = design_for_deadline(p, deadline)
     assert d.T_c == pytest.approx(deadline, rel=1e-9)
-    assert d.params.controller_bound().T_c == pytest.approx(deadline, rel=1e-9)   # valid params (16) etc.
-    assert d.observer_scale >= 1.0                          # the observer is never slowed down
+    assert d.params.controller_bound().T_c == pytest.approx(deadline, rel=1e-9)  # valid params (16) etc.
+    assert d.observer_scale >= 1.0  # the observer is never slowed down
     assert d.T_ob <= max(0.25 * deadline, p.observer_bound().T_ob) * (1 + 1e-9)
     q = d.params.to_flat()
     for k in ("p1", "g1", "p2", "g2", "eps", "lam", "sigma", "delta"):
@@ -37,9 +37,14 @@ def test_theorem3_designed_gains_meet_the_deadline_in_simulation():
     assert s["violations"] == 0 and s["diverged"] == 0 and s["max_settling_time"] < 3.0
 
 
-@pytest.mark.parametrize("kw,msg", [(dict(deadline=0.0), "deadline must be finite and > 0"),
-                                    (dict(deadline=float("nan")), "deadline must be finite"),
-                                    (dict(deadline=3.0, observer_share=1.0), "observer_share")])
+@pytest.mark.parametrize(
+    "kw,msg",
+    [
+        (dict(deadline=0.0), "deadline must be finite and > 0"),
+        (dict(deadline=float("nan")), "deadline must be finite"),
+        (dict(deadline=3.0, observer_share=1.0), "observer_share"),
+    ],
+)
 def test_bad_input(kw, msg):
     with pytest.raises(ValueError, match=msg):
         design_for_deadline(table2(), **kw)

@@ -49,17 +49,17 @@ def test_corrupt_chunk_is_recomputed(tmp_path, reference):
     run_montecarlo(**RUN, out=tmp_path)
     bad = tmp_path / "chunks" / "chunk_00002.npz"
     data = bad.read_bytes()
-    bad.write_bytes(data[: len(data) // 2])         # truncated
+    bad.write_bytes(data[: len(data) // 2])  # truncated
     other = tmp_path / "chunks" / "chunk_00004.npz"
     raw = bytearray(other.read_bytes())
-    raw[-200] ^= 0xFF                                 # flipped byte
+    raw[-200] ^= 0xFF  # flipped byte
     other.write_bytes(bytes(raw))
-    stray = tmp_path / "chunks" / ".chunk_00001.npz.abc123.tmp"   # left by a killed writer
+    stray = tmp_path / "chunks" / ".chunk_00001.npz.abc123.tmp"  # left by a killed writer
     stray.write_bytes(b"half a chunk")
     c = run_montecarlo(**RUN, out=tmp_path)
     assert not stray.exists()
     _same(c, reference)
-    assert c.settings["chunks_reused"] in (4, 5)     # the damaged ones were recomputed
+    assert c.settings["chunks_reused"] in (4, 5)  # the damaged ones were recomputed
 
 
 def test_mismatched_manifest_is_refused(tmp_path):
@@ -69,8 +69,26 @@ def test_mismatched_manifest_is_refused(tmp_path):
 
 
 def test_cli_mismatch_exit_2(tmp_path):
-    base = [sys.executable, "-m", "ftsc.cli", "montecarlo", "--n", "4", "--radius", "5", "--T", "2",
-            "--dt", "1e-3", "--bound", "2", "--chunk", "2", "--out", str(tmp_path)]
+    base = [
+        sys.executable,
+        "-m",
+        "ftsc.cli",
+        "montecarlo",
+        "--n",
+        "4",
+        "--radius",
+        "5",
+        "--T",
+        "2",
+        "--dt",
+        "1e-3",
+        "--bound",
+        "2",
+        "--chunk",
+        "2",
+        "--out",
+        str(tmp_path),
+    ]
     # R = 5 does not settle within the 2 s "bound": exit 3 says the bound failed (the folder is written)
     assert subprocess.run(base, capture_output=True).returncode == 3
     r = subprocess.run(base[:-2] + ["--seed", "3", "--out", str(tmp_path)], capture_output=True, text=True)
@@ -81,12 +99,32 @@ def test_cli_mismatch_exit_2(tmp_path):
 def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
     ref_dir = tmp_path / "ref"
     out = tmp_path / "run"
-    args = ["montecarlo", "--n", "90", "--radius", "30", "--T", "6", "--dt", "1e-4", "--bound", "6", "--seed", "4",
-            "--chunk", "3", "--json"]
-    ref = subprocess.run([sys.executable, "-m", "ftsc.cli", *args, "--out", str(ref_dir)],
-                         capture_output=True, text=True, check=True)
-    p = subprocess.Popen([sys.executable, "-m", "ftsc.cli", *args, "--out", str(out)],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    args = [
+        "montecarlo",
+        "--n",
+        "90",
+        "--radius",
+        "30",
+        "--T",
+        "6",
+        "--dt",
+        "1e-4",
+        "--bound",
+        "6",
+        "--seed",
+        "4",
+        "--chunk",
+        "3",
+        "--json",
+    ]
+    ref = subprocess.run(
+        [sys.executable, "-m", "ftsc.cli", *args, "--out", str(ref_dir)], capture_output=True, text=True, check=True
+    )
+    p = subprocess.Popen(
+        [sys.executable, "-m", "ftsc.cli", *args, "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "chunks").glob("chunk_*.npz"))) < 3:
         time.sleep(0.02)
@@ -94,8 +132,9 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
     p.wait(timeout=60)
     done = {f.name: f.stat().st_mtime_ns for f in (out / "chunks").glob("chunk_*.npz")}
     assert 3 <= len(done) < 30, "the run was not interrupted midway"
-    r = subprocess.run([sys.executable, "-m", "ftsc.cli", *args, "--out", str(out)],
-                       capture_output=True, text=True, check=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "ftsc.cli", *args, "--out", str(out)], capture_output=True, text=True, check=True
+    )
     a, b = json.loads(ref.stdout), json.loads(r.stdout)
     assert b["settings"]["chunks_reused"] >= len(done)
     for k in ("max_settling_time", "quantiles", "violations", "diverged", "tightness"):
@@ -128,22 +167,34 @@ def dask_cluster():
     port = _free_port()
     root = str(Path(__file__).resolve().parents[1])  # workers import this checkout's ftsc
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([root] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
-    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]
+    procs = [
+        subprocess.Popen(
+            [str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env=env,
+        )
+    ]
     try:
         _wait_port(port)
         addr = f"tcp://127.0.0.1:{port}"
         for _ in range(2):
-            procs.append(subprocess.Popen([str(dask), "worker", addr, "--nthreads", "1", "--no-dashboard",
-                                           "--host", "127.0.0.1"],
-                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))
+            procs.append(
+                subprocess.Popen(
+                    [str(dask), "worker", addr, "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"],
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                    env=env,
+                )
+            )
         from distributed import Client
+
         with Client(addr, timeout="30s") as c:
             c.wait_for_workers(2, timeout=60)
         yield addr
     finally:
         for p in reversed(procs):
-            p.kill()      # a test cluster: no graceful shutdown needed
+            p.kill()  # a test cluster: no graceful shutdown needed
         for p in procs:
             p.wait(timeout=20)
 
@@ -155,24 +206,44 @@ def test_dask_cluster_gives_identical_results(dask_cluster, reference, tmp_path)
 
 
 def test_cli_with_scheduler_flag(dask_cluster, tmp_path):
-    args = [sys.executable, "-m", "ftsc.cli", "montecarlo", "--n", "8", "--radius", "10", "--T", "5",
-            "--dt", "2e-4", "--bound", "5", "--chunk", "4", "--json"]
+    args = [
+        sys.executable,
+        "-m",
+        "ftsc.cli",
+        "montecarlo",
+        "--n",
+        "8",
+        "--radius",
+        "10",
+        "--T",
+        "5",
+        "--dt",
+        "2e-4",
+        "--bound",
+        "5",
+        "--chunk",
+        "4",
+        "--json",
+    ]
     a = json.loads(subprocess.run(args, capture_output=True, text=True, check=True).stdout)
-    b = json.loads(subprocess.run(args + ["--scheduler", dask_cluster], capture_output=True, text=True,
-                                  check=True).stdout)
+    b = json.loads(
+        subprocess.run(args + ["--scheduler", dask_cluster], capture_output=True, text=True, check=True).stdout
+    )
     for k in ("max_settling_time", "quantiles", "violations", "diverged"):
         assert a[k] == b[k]
 
 
 def test_scheduler_flag_without_dask_says_how_to_install(tmp_path):
-    code = ("import sys, builtins\n"
-            "real = builtins.__import__\n"
-            "def imp(name, globals=None, locals=None, fromlist=(), level=0):\n"
-            "    if level == 0 and name.split('.')[0] == 'distributed': raise ImportError(name)\n"
-            "    return real(name, globals, locals, fromlist, level)\n"
-            "builtins.__import__ = imp\n"
-            "from ftsc.cli import main\n"
-            "sys.exit(main(['montecarlo','--n','2','--radius','1','--scheduler','local']))\n")
+    code = (
+        "import sys, builtins\n"
+        "real = builtins.__import__\n"
+        "def imp(name, globals=None, locals=None, fromlist=(), level=0):\n"
+        "    if level == 0 and name.split('.')[0] == 'distributed': raise ImportError(name)\n"
+        "    return real(name, globals, locals, fromlist, level)\n"
+        "builtins.__import__ = imp\n"
+        "from ftsc.cli import main\n"
+        "sys.exit(main(['montecarlo','--n','2','--radius','1','--scheduler','local']))\n"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 2 and "pip install 'ftsc[distributed]'" in r.stderr
 
@@ -180,14 +251,18 @@ def test_scheduler_flag_without_dask_says_how_to_install(tmp_path):
 def test_unpickled_builtin_plant_and_law_stay_built_in(tmp_path):
     """Numba pickles dispatchers by value: on a worker the built-ins must still be recognized (vector kernel)."""
     import pickle
+
     P = table2()
     from ftsc import table2_controller
+
     blob = tmp_path / "loop.pkl"
     blob.write_bytes(pickle.dumps((table2_plant(), table2_controller("sync", P), table2_controller("elementwise", P))))
-    code = ("import pickle, sys\nfrom ftsc._kernel import Kernel\n"
-            f"plant, *ctrls = pickle.loads(open({str(blob)!r}, 'rb').read())\n"
-            "for c in ctrls:\n"
-            "    k = Kernel(plant, c, None)\n"
-            "    print(k.codes, k.variant.kind, k.vector_reason())\n")
+    code = (
+        "import pickle, sys\nfrom ftsc._kernel import Kernel\n"
+        f"plant, *ctrls = pickle.loads(open({str(blob)!r}, 'rb').read())\n"
+        "for c in ctrls:\n"
+        "    k = Kernel(plant, c, None)\n"
+        "    print(k.codes, k.variant.kind, k.vector_reason())\n"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.split("\n")[:2] == ["[0, 0, 0, 0] builtin None", "[0, 0, 0, 1] builtin None"]

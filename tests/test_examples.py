@@ -9,8 +9,9 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _run(name, tmp_path, *args):
-    r = subprocess.run([sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True,
-                       cwd=tmp_path, timeout=900)
+    r = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True, cwd=tmp_path, timeout=900
+    )
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr
     return r.stdout
@@ -19,9 +20,9 @@ def _run(name, tmp_path, *args):
 def test_own_plant_arm_example_designs_simulates_and_certifies(tmp_path):
     out = _run("own_plant_arm.py", tmp_path, "--fast")
     sigma, delta = map(float, re.search(r"sigma = ([\d.]+) .*delta = ([\d.]+)", out).groups())
-    assert sigma > 0 and delta > 0.657                      # the arm's own Assumption-1 constants
+    assert sigma > 0 and delta > 0.657  # the arm's own Assumption-1 constants
     a, b = map(float, re.search(r"joints arrive at ([\d.]+) and ([\d.]+) s", out).groups())
-    assert abs(a - b) <= 2e-3 and max(a, b) < 5.0           # together (relative tolerance), before T_c = 5 s
-    assert float(re.search(r"max \|q2'\| = ([\d.]+)", out).group(1)) <= 2.0   # within the range delta assumes
+    assert abs(a - b) <= 2e-3 and max(a, b) < 5.0  # together (relative tolerance), before T_c = 5 s
+    assert float(re.search(r"max \|q2'\| = ([\d.]+)", out).group(1)) <= 2.0  # within the range delta assumes
     assert "failures 0" in out
     assert (tmp_path / "arm_response.png").stat().st_size > 10_000

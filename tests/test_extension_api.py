@@ -58,16 +58,19 @@ def law(x1, x2, zhat, f0v, cp, v):
 PLANT = ftsc.AffinePlant(1, f0, G0, dist, name="{name}")
 """
 
-_RUN = ("import json, ftsc, {mod} as m\n"
-        "r = ftsc.simulate(m.PLANT, ftsc.Controller(m.law, name='zero'), ftsc.IdealEstimate(), [1.0], [0.0],"
-        " T=0.5, dt=1e-3, method='rk4')\n"
-        "print(json.dumps(float(r.x1[-1, 0])))\n")
+_RUN = (
+    "import json, ftsc, {mod} as m\n"
+    "r = ftsc.simulate(m.PLANT, ftsc.Controller(m.law, name='zero'), ftsc.IdealEstimate(), [1.0], [0.0],"
+    " T=0.5, dt=1e-3, method='rk4')\n"
+    "print(json.dumps(float(r.x1[-1, 0])))\n"
+)
 
 
 def _run(tmp_path, mod):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(tmp_path))
-    return subprocess.Popen([sys.executable, "-c", _RUN.format(mod=mod)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env)
+    return subprocess.Popen(
+        [sys.executable, "-c", _RUN.format(mod=mod)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+    )
 
 
 def _result(p):
@@ -83,18 +86,18 @@ def test_two_plants_bound_to_cached_clones_each_run_their_own_code_in_fresh_proc
     (tmp_path / "plant_b.py").write_text(_MODULE.format(gain=30.0, name="b"))
     exact = {"plant_a": math.cosh(math.sqrt(20.0) * 0.5), "plant_b": math.cosh(math.sqrt(30.0) * 0.5)}
     for round_ in ("cold", "warm"):
-        procs = {m: _run(tmp_path, m) for m in ("plant_a", "plant_b")}   # the two at once, in fresh processes
+        procs = {m: _run(tmp_path, m) for m in ("plant_a", "plant_b")}  # the two at once, in fresh processes
         for m, p in procs.items():
             x, err = _result(p)
             assert x == pytest.approx(exact[m], rel=1e-8), (m, round_)
             compiled = "ftsc: compiling the simulator loop" in err
-            assert compiled == (round_ == "cold"), (m, round_, err)   # the warm process loads from disk
+            assert compiled == (round_ == "cold"), (m, round_, err)  # the warm process loads from disk
     # an edit to the plant's module is a new identity: compiled again, and the new code runs
     (tmp_path / "plant_a.py").write_text(_MODULE.format(gain=40.0, name="a"))
     x, err = _result(_run(tmp_path, "plant_a"))
     assert x == pytest.approx(math.cosh(math.sqrt(40.0) * 0.5), rel=1e-8)
     assert "ftsc: compiling the simulator loop for plant 'a' with controller 'zero'" in err
-    assert len(err.strip().splitlines()) == 1     # one line, and nothing else
+    assert len(err.strip().splitlines()) == 1  # one line, and nothing else
 
 
 # ------------------------------------------------------------------ your plant, your law, every driver
@@ -107,7 +110,7 @@ def test_user_plant_in_simulate_batch_montecarlo_and_design():
     X1 = np.array([[0.5, -0.3], [2.0, 1.0], [-1.0, 0.1]])
     br = simulate_batch(plant, SYNC, P.observer, X1, np.zeros((3, 2)), T=10.0, dt=1e-4, keep=[0], save_every=10)
     assert list(br.status) == ["success"] * 3
-    np.testing.assert_array_equal(br.kept[0].x1, r.x1)          # the batch runs the very loop of simulate
+    np.testing.assert_array_equal(br.kept[0].x1, r.x1)  # the batch runs the very loop of simulate
     mc = run_montecarlo(plant, "sync", P, 6, 3.0, T=10.0, dt=1e-4, progress=None).summary()
     assert mc["failures"] == 0 and mc["settings"]["plant"] == "mass-spring"
     assert mc["settings"]["loop"]["f0"].startswith("user_models.ms_f0#")
@@ -132,6 +135,7 @@ def test_user_law_in_every_driver_protocol_of_controller():
     fig = ftsc.plots.plot_response(r)
     assert len(fig.axes) == 4
     import matplotlib.pyplot as plt
+
     plt.close(fig)
 
 
@@ -141,8 +145,8 @@ def test_plant_function_that_raises_stops_that_trajectory_with_its_message_and_k
     assert r.status == Status.PLANT_ERROR
     assert r.t_fail == pytest.approx(0.5)
     assert "the plant function f0 raised ValueError: spring model left its range at t = 0.5 s" in r.message
-    assert r.t[-1] == pytest.approx(0.5) and np.all(np.isfinite(r.x1))   # the state at t_fail is kept
-    assert np.all(np.isnan(r.u[-1])) and np.all(np.isnan(r.delta[-1]))   # not computed at the failed step
+    assert r.t[-1] == pytest.approx(0.5) and np.all(np.isfinite(r.x1))  # the state at t_fail is kept
+    assert np.all(np.isnan(r.u[-1])) and np.all(np.isnan(r.delta[-1]))  # not computed at the failed step
     # in a batch, inside the compiled (threaded) loop: that trajectory stops, the message is the user's
     br = simulate_batch(plant, SYNC, P.observer, np.ones((3, 2)), np.zeros((3, 2)), T=1.0, dt=1e-3)
     assert list(br.status) == ["plant_error"] * 3 and "spring model left its range" in br.messages[2]
@@ -152,9 +156,11 @@ def test_batch_one_trajectory_fails_the_others_go_on():
     # a Python plant whose G0 becomes singular only for the second trajectory's disturbance parameter
     def G0(x1, x2, t):
         return np.eye(1) * (1.0 if x1[0] < 5 else 0.0)
+
     plant = AffinePlant.from_functions(1, lambda x1, x2, t: np.array([2.0]), G0, name="ramp")
-    br = simulate_batch(plant, ftsc.ZeroInput(), IdealEstimate(), np.array([[0.0], [4.9]]), np.zeros((2, 1)),
-                        T=0.5, dt=1e-2)
+    br = simulate_batch(
+        plant, ftsc.ZeroInput(), IdealEstimate(), np.array([[0.0], [4.9]]), np.zeros((2, 1)), T=0.5, dt=1e-2
+    )
     assert list(br.status) == ["success", "singular_G0"]
     assert "G0 is singular" in br.messages[1] and 0 not in br.messages
 
@@ -163,9 +169,11 @@ def test_batch_one_trajectory_fails_the_others_go_on():
 
 
 def _arr_plant(**kw):
-    base = dict(f0=lambda x1, x2, t, p, out: out.__setitem__(slice(None), 2 * x1),
-                G0=lambda x1, x2, t, p, out: out.__setitem__(slice(None), np.eye(2)),
-                disturbance=lambda t, p, out: out.__setitem__(slice(None), 0.0))
+    base = dict(
+        f0=lambda x1, x2, t, p, out: out.__setitem__(slice(None), 2 * x1),
+        G0=lambda x1, x2, t, p, out: out.__setitem__(slice(None), np.eye(2)),
+        disturbance=lambda t, p, out: out.__setitem__(slice(None), 0.0),
+    )
     base.update(kw)
     return AffinePlant(2, base["f0"], base["G0"], base["disturbance"], name="user")
 
@@ -173,26 +181,47 @@ def _arr_plant(**kw):
 def _g0_shape_2(x1, x2, t, p, out):
     out[0, 0] = 1.0
     out[1, 1] = 1.0
-    out[2, 2] = 1.0     # n = 2: outside out
+    out[2, 2] = 1.0  # n = 2: outside out
 
 
-@pytest.mark.parametrize("kw,exc,msg", [
-    (dict(f0=lambda x1, x2, t: 2 * x1), InputTypeError,
-     r"plant 'user' f0 must have the signature f0\(x1, x2, t, p, out\) \(5 arguments, writing into out\); it takes 3; "
-     r"for a function that returns its value, build the plant with AffinePlant.from_functions"),
-    (dict(f0=lambda x1, x2, t, p, out: 2 * x1), InputTypeError,
-     r"plant 'user' f0 returns a value \(shape \(2,\)\) and leaves out unwritten"),
-    (dict(G0=_g0_shape_2), InputValueError, r"plant 'user' G0 writes outside out \(shape \(2, 2\)\)"),
-    (dict(G0=lambda x1, x2, t, p, out: out.__setitem__(0, [1.0, 0.0])), InputValueError,
-     r"plant 'user' G0 leaves out\[2, 2\] entries \(1, 0\), \(1, 1\) unwritten"),
-    (dict(f0=lambda x1, x2, t, p, out: out.__setitem__(slice(None), np.inf)), InputValueError,
-     r"plant 'user' f0 gives non-finite values \[inf inf\]"),
-    (dict(disturbance=lambda t, p, out: 1 / 0), InputValueError,
-     r"plant 'user' disturbance raised ZeroDivisionError: division by zero when called as disturbance\(0.0"),
-    (dict(disturbance=lambda t, out: None), InputTypeError,
-     r"plant disturbance must be disturbance\(t, p, out\) or disturbance\(x1, x2, t, p, out\), writing into "
-     r"out; it takes 2 arguments"),
-])
+@pytest.mark.parametrize(
+    "kw,exc,msg",
+    [
+        (
+            dict(f0=lambda x1, x2, t: 2 * x1),
+            InputTypeError,
+            r"plant 'user' f0 must have the signature f0\(x1, x2, t, p, out\) \(5 arguments, writing into out\); it takes 3; "
+            r"for a function that returns its value, build the plant with AffinePlant.from_functions",
+        ),
+        (
+            dict(f0=lambda x1, x2, t, p, out: 2 * x1),
+            InputTypeError,
+            r"plant 'user' f0 returns a value \(shape \(2,\)\) and leaves out unwritten",
+        ),
+        (dict(G0=_g0_shape_2), InputValueError, r"plant 'user' G0 writes outside out \(shape \(2, 2\)\)"),
+        (
+            dict(G0=lambda x1, x2, t, p, out: out.__setitem__(0, [1.0, 0.0])),
+            InputValueError,
+            r"plant 'user' G0 leaves out\[2, 2\] entries \(1, 0\), \(1, 1\) unwritten",
+        ),
+        (
+            dict(f0=lambda x1, x2, t, p, out: out.__setitem__(slice(None), np.inf)),
+            InputValueError,
+            r"plant 'user' f0 gives non-finite values \[inf inf\]",
+        ),
+        (
+            dict(disturbance=lambda t, p, out: 1 / 0),
+            InputValueError,
+            r"plant 'user' disturbance raised ZeroDivisionError: division by zero when called as disturbance\(0.0",
+        ),
+        (
+            dict(disturbance=lambda t, out: None),
+            InputTypeError,
+            r"plant disturbance must be disturbance\(t, p, out\) or disturbance\(x1, x2, t, p, out\), writing into "
+            r"out; it takes 2 arguments",
+        ),
+    ],
+)
 def test_plant_checked_before_the_loop_one_line_naming_the_function(kw, exc, msg):
     with pytest.raises(exc, match=msg) as e:
         simulate(_arr_plant(**kw), SYNC, IdealEstimate(), [1, 2], [0, 0], T=0.01, dt=1e-3)
@@ -201,13 +230,17 @@ def test_plant_checked_before_the_loop_one_line_naming_the_function(kw, exc, msg
 
 def test_returning_form_plant_checks_the_shape_of_what_it_returns():
     plant = AffinePlant.from_functions(2, lambda x1, x2, t: 2 * x1, lambda x1, x2, t: np.ones(2))
-    with pytest.raises(InputValueError, match=r"G0 raised InputValueError: G0 returned shape \(2,\), expected \(2, 2\)"):
+    with pytest.raises(
+        InputValueError, match=r"G0 raised InputValueError: G0 returned shape \(2,\), expected \(2, 2\)"
+    ):
         simulate(plant, SYNC, P.observer, [1, 2], [0, 0], T=0.01, dt=1e-3)
 
 
 def test_user_law_checked_before_the_loop():
     bad = Controller(lambda x1, x2, zhat, f0v, v: None, name="mine")
-    with pytest.raises(InputTypeError, match=r"controller 'mine' law must have the signature law\(x1, x2, zhat, f0v, cp, v\)"):
+    with pytest.raises(
+        InputTypeError, match=r"controller 'mine' law must have the signature law\(x1, x2, zhat, f0v, cp, v\)"
+    ):
         simulate(table2_plant(), bad, P.observer, [1, 2, 3], [0, 0, 0], T=0.01, dt=1e-3)
     half = Controller(lambda x1, x2, zhat, f0v, cp, v: v.__setitem__(0, 1.0), name="half")
     with pytest.raises(InputValueError, match=r"controller 'half' law leaves out\[3\] entries 1, 2 unwritten"):
@@ -218,8 +251,9 @@ def test_user_law_checked_before_the_loop():
 
 def test_builtin_plant_parameters_of_the_wrong_length_are_refused():
     base = table2_plant()
-    with pytest.raises(InputValueError, match="disturbance_params of the built-in sinusoid must have 12 entries for "
-                                              "n = 3, got 2"):
+    with pytest.raises(
+        InputValueError, match="disturbance_params of the built-in sinusoid must have 12 entries for n = 3, got 2"
+    ):
         AffinePlant(3, base.f0, base.G0, base.disturbance, base.f0_params, base.G0_params, [1.0, 2.0])
 
 
@@ -227,16 +261,19 @@ def test_builtin_plant_parameters_of_the_wrong_length_are_refused():
 
 
 def test_assumption1_delta_checked_error_in_montecarlo_and_design_warning_in_simulate():
-    fast = um.mass_spring(amplitude=2.0, omega=30.0)          # sup ||dDelta/dt|| = 60 > delta = 0.657
-    with pytest.raises(InputValueError, match=r"plant 'mass-spring' declares sup\|\|dDelta/dt\|\| = 60, above delta "
-                                              r"= 0.657 of the parameters"):
+    fast = um.mass_spring(amplitude=2.0, omega=30.0)  # sup ||dDelta/dt|| = 60 > delta = 0.657
+    with pytest.raises(
+        InputValueError,
+        match=r"plant 'mass-spring' declares sup\|\|dDelta/dt\|\| = 60, above delta "
+        r"= 0.657 of the parameters",
+    ):
         run_montecarlo(fast, "sync", P, 4, 1.0, progress=None)
     with pytest.raises(InputValueError, match="declares sup"):
         design_for_deadline(P, 3.0, plant=fast)
     with pytest.warns(FTSCWarning, match=r"observer k3 = 20 does not exceed the plant's sup\|\|dDelta/dt\|\| = 60"):
         simulate(fast, SYNC, P.observer, [0.5, -0.3], [0, 0], T=0.01, dt=1e-3)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")                         # the paper's plant is covered: no warning
+        warnings.simplefilter("error")  # the paper's plant is covered: no warning
         simulate(table2_plant(), SYNC, P.observer, [1, 2, 3], [0, 0, 0], T=0.01, dt=1e-3)
     assert table2_plant().delta_bound == pytest.approx(math.hypot(3 * 0.02 * math.pi, 4 * 0.05 * math.pi))
 
@@ -255,14 +292,23 @@ def test_montecarlo_samples_the_observer_errors_within_the_bounds_assumptions():
 
 def test_status_constants_are_strings_kept_in_json():
     assert Status.SUCCESS == "success" and json.dumps({"s": Status.SINGULAR_G0}) == '{"s": "singular_G0"}'
-    assert {s.value for s in Status} >= {"success", "diverged", "singular_G0", "nonfinite_G0", "plant_error",
-                                        "controller_error", "interrupted"}
+    assert {s.value for s in Status} >= {
+        "success",
+        "diverged",
+        "singular_G0",
+        "nonfinite_G0",
+        "plant_error",
+        "controller_error",
+        "interrupted",
+    }
 
 
 def test_submodules_reachable_after_import_and_backend_untouched():
-    code = ("import matplotlib; matplotlib.use('svg'); import ftsc; ftsc.plots; ftsc.batch.simulate_batch; "
-            "ftsc.montecarlo.run_montecarlo; ftsc.design.design_for_deadline; ftsc.simulate_batch; "
-            "print(matplotlib.get_backend())")
+    code = (
+        "import matplotlib; matplotlib.use('svg'); import ftsc; ftsc.plots; ftsc.batch.simulate_batch; "
+        "ftsc.montecarlo.run_montecarlo; ftsc.design.design_for_deadline; ftsc.simulate_batch; "
+        "print(matplotlib.get_backend())"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "svg"
 
@@ -270,19 +316,23 @@ def test_submodules_reachable_after_import_and_backend_untouched():
 def test_version_defined_once():
     assert importlib.metadata.version("ftsc") == ftsc.__version__
     from ftsc import _version
+
     assert ftsc.__version__ is _version.__version__
 
 
-@pytest.mark.parametrize("kw,exc,msg", [
-    (dict(save_every=0), InputValueError, "save_every must be >= 1"),
-    (dict(save_every=-3), InputValueError, "save_every must be >= 1"),
-    (dict(save_every=1.5), InputTypeError, "save_every must be an integer"),
-    (dict(keep=[0.5]), InputTypeError, "keep index must be an integer"),
-    (dict(keep=[7]), InputValueError, r"keep index must be in \[0, 1\]"),
-    (dict(keep="0"), InputTypeError, "keep must be a sequence"),
-    (dict(threads=0), InputValueError, "threads must be >= 1"),
-    (dict(controller_params=np.zeros((2, 3))), InputValueError, r"controller_params must have shape \(2, 11\)"),
-])
+@pytest.mark.parametrize(
+    "kw,exc,msg",
+    [
+        (dict(save_every=0), InputValueError, "save_every must be >= 1"),
+        (dict(save_every=-3), InputValueError, "save_every must be >= 1"),
+        (dict(save_every=1.5), InputTypeError, "save_every must be an integer"),
+        (dict(keep=[0.5]), InputTypeError, "keep index must be an integer"),
+        (dict(keep=[7]), InputValueError, r"keep index must be in \[0, 1\]"),
+        (dict(keep="0"), InputTypeError, "keep must be a sequence"),
+        (dict(threads=0), InputValueError, "threads must be >= 1"),
+        (dict(controller_params=np.zeros((2, 3))), InputValueError, r"controller_params must have shape \(2, 11\)"),
+    ],
+)
 def test_batch_options_validated_like_simulate(kw, exc, msg):
     args = dict(T=0.01, dt=1e-3)
     args.update(kw)
@@ -295,6 +345,7 @@ def test_cli_maps_only_input_errors_to_exit_2(monkeypatch):
 
     def bug(params):
         raise ZeroDivisionError("a bug, not bad input")
+
     monkeypatch.setattr(cli, "_bounds_summary", bug)
     with pytest.raises(ZeroDivisionError):
         cli.main(["bounds"])
@@ -305,8 +356,10 @@ def test_plot_response_any_n_one_or_several_runs():
     import matplotlib.pyplot as plt
 
     plant = ftsc.linear_plant(A1=[1.0, -2.0], G0=[2.0, 1.0])
-    runs = [simulate(plant, c, IdealEstimate(), [1.0, -0.5], [0, 0], T=4.0, dt=1e-3, save_every=10)
-            for c in (SYNC, table2_controller("elementwise"))]
+    runs = [
+        simulate(plant, c, IdealEstimate(), [1.0, -0.5], [0, 0], T=4.0, dt=1e-3, save_every=10)
+        for c in (SYNC, table2_controller("elementwise"))
+    ]
     fig = ftsc.plots.plot_response(runs, labels=["sync", "element-wise"], tol=1e-3)
     labels = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
     assert any(lab.startswith("sync: $|x_{1,2}|$") for lab in labels) and len(fig.axes) == 4
@@ -327,17 +380,19 @@ def test_interrupt_keeps_the_partial_result():
         if calls["n"] == 300:
             raise KeyboardInterrupt
         v[0] = 0.0
+
     r = simulate(plant, Controller(law, name="py"), IdealEstimate(), [1.0], [0.0], T=1.0, dt=1e-3)
     assert r.status == Status.INTERRUPTED and "interrupted (Ctrl-C)" in r.message
     assert 0 < r.t[-1] < 0.3 and r.t_fail == pytest.approx(r.t[-1] + 1e-3)
-    np.testing.assert_allclose(r.t, np.arange(len(r.t)) * 1e-3)           # every sample up to there is kept
-    np.testing.assert_allclose(r.x1[:, 0], np.cos(r.t), atol=2e-3)        # and it is the right trajectory
+    np.testing.assert_allclose(r.t, np.arange(len(r.t)) * 1e-3)  # every sample up to there is kept
+    np.testing.assert_allclose(r.x1[:, 0], np.cos(r.t), atol=2e-3)  # and it is the right trajectory
 
 
 def test_controller_docstring_example_runs():
     import doctest
 
     from ftsc import controllers
+
     tests = doctest.DocTestFinder().find(controllers.Controller, "Controller", globs={"Controller": Controller})
     runner = doctest.DocTestRunner()
     for t in tests:

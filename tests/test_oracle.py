@@ -19,11 +19,14 @@ def _compare(ctrl, law, x1, x2, steps=3000, dt=1e-4):
         np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12 * np.abs(b).max(), err_msg=k)
 
 
-@pytest.mark.parametrize("x1,x2", [
-    ([1.0, 2.0, 3.0], [0.0, 0.0, 0.0]),             # outer branch of (29), the reaching phase
-    ([30.0, -20.0, 10.0], [1.0, -2.0, 0.5]),
-    ([3e-5, -2e-5, 1e-5], [1e-4, 0.0, -1e-4]),       # ||x1|| < eps: the inner branch (35)-(36)
-])
+@pytest.mark.parametrize(
+    "x1,x2",
+    [
+        ([1.0, 2.0, 3.0], [0.0, 0.0, 0.0]),  # outer branch of (29), the reaching phase
+        ([30.0, -20.0, 10.0], [1.0, -2.0, 0.5]),
+        ([3e-5, -2e-5, 1e-5], [1e-4, 0.0, -1e-4]),  # ||x1|| < eps: the inner branch (35)-(36)
+    ],
+)
 @pytest.mark.parametrize("kind", ["sync", "elementwise"])
 def test_eq28_eq44_closed_loop_agrees_with_the_independent_numpy_oracle(kind, x1, x2):
     law = oracle.sync_law if kind == "sync" else oracle.elementwise_law

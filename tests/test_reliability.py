@@ -14,10 +14,10 @@ import time
 import zipfile
 from pathlib import Path
 
+import fuzz_corpus
 import numpy as np
 import pytest
 
-import fuzz_corpus
 import ftsc
 from ftsc import InputError, Status, table2, table2_controller, table2_plant
 from ftsc.checkpoint import FolderBusy, ManifestMismatch
@@ -66,8 +66,12 @@ def runs(tmp_path_factory):
     """The reference folder and folders of other runs to steal chunks from."""
     base = tmp_path_factory.mktemp("runs")
     ref = _mc(base / "ref")
-    for name, kw in (("seed1", dict(seed=1)), ("radius1", dict(radius=1.0)), ("chunk3", dict(chunk=3)),
-                     ("seed5", dict(seed=5))):
+    for name, kw in (
+        ("seed1", dict(seed=1)),
+        ("radius1", dict(radius=1.0)),
+        ("chunk3", dict(chunk=3)),
+        ("seed5", dict(seed=5)),
+    ):
         _mc(base / name, **kw)
     return base, ref
 
@@ -85,6 +89,7 @@ def _tamper_cases(base):
     def copy_from(run, c_src, c_dst=None):
         def f(d):
             shutil.copy(_chunk(base / run, c_src), _chunk(d, c_src if c_dst is None else c_dst))
+
         return f
 
     def swap(d):
@@ -127,7 +132,8 @@ def _tamper_cases(base):
                 if k not in ("meta", "sha256"):
                     data[k] = np.concatenate([data[k], data[k][:1]])
             arrays = {k: v for k, v in data.items() if k not in ("meta", "sha256")}
-            data["sha256"] = np.array(_digest(meta, arrays))   # a consistent digest: only the size check catches it
+            data["sha256"] = np.array(_digest(meta, arrays))  # a consistent digest: only the size check catches it
+
         resave(d, 1, edit)
 
     def meta_not_dict(d):
@@ -202,10 +208,10 @@ def test_checkpoint_tamperings_are_recomputed_never_used(runs, tmp_path):
         tamper(d)
         log = io.StringIO()
         res = _mc(d, progress=log)
-        _same(res, ref)                                           # no data lost, nothing foreign used
+        _same(res, ref)  # no data lost, nothing foreign used
         assert res.summary()["n"] == RUN["n"], name
         if name not in ("an extra chunk beyond the run", "stray temporary files"):
-            assert "recomputing it" in log.getvalue(), name      # and it says so
+            assert "recomputing it" in log.getvalue(), name  # and it says so
         assert not list((d / "chunks").glob(".*.tmp")) and not list(d.glob(".*.tmp")), name
 
 
@@ -243,12 +249,33 @@ def _default_sigint():
 
 def _cli(*argv, **kw):
     env = dict(os.environ, PYTHONPATH=str(TESTS))
-    return subprocess.Popen([sys.executable, "-m", "ftsc.cli", *argv], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, preexec_fn=_default_sigint, **kw)
+    return subprocess.Popen(
+        [sys.executable, "-m", "ftsc.cli", *argv],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        preexec_fn=_default_sigint,
+        **kw,
+    )
 
 
-MC_ARGS = ["montecarlo", "--n", "400", "--radius", "30", "--T", "6", "--dt", "1e-4", "--bound", "6", "--chunk", "10",
-           "--json"]
+MC_ARGS = [
+    "montecarlo",
+    "--n",
+    "400",
+    "--radius",
+    "30",
+    "--T",
+    "6",
+    "--dt",
+    "1e-4",
+    "--bound",
+    "6",
+    "--chunk",
+    "10",
+    "--json",
+]
 
 
 def test_four_concurrent_runs_on_one_out_one_works_the_others_refuse_naming_the_holder(tmp_path):
@@ -261,7 +288,7 @@ def test_four_concurrent_runs_on_one_out_one_works_the_others_refuse_naming_the_
     codes = [r[2] for r in results]
     assert all("Traceback" not in r[1] for r in results)
     assert codes.count(0) >= 1
-    for so, se, rc in results:
+    for _so, se, rc in results:
         if rc == 2:
             assert "is in use by another run (PID" in se and len(se.strip().splitlines()) == 1
         else:
@@ -295,7 +322,7 @@ def _listener(mode):
             conns.append(c)
             if mode == "400":
                 try:
-                    c.settimeout(0.5)   # waits for a request a while, then answers 400 anyway
+                    c.settimeout(0.5)  # waits for a request a while, then answers 400 anyway
                     c.recv(65536)
                 except OSError:
                     pass
@@ -305,15 +332,19 @@ def _listener(mode):
                     pass
             elif mode == "garbage":
                 c.sendall(b"HTTP/1.1 200 OK\r\n\r\n" + b"x" * 100)
+
     threading.Thread(target=serve, daemon=True).start()
     return srv, srv.getsockname()[1]
 
 
-@pytest.mark.parametrize("mode,msg", [
-    ("silent", "accepted the connection but sent no Dask handshake within"),
-    ("400", "answered 'HTTP/1.1'..., not a Dask handshake: it is not a Dask scheduler"),
-    ("garbage", "not a Dask handshake: it is not a Dask scheduler"),
-])
+@pytest.mark.parametrize(
+    "mode,msg",
+    [
+        ("silent", "accepted the connection but sent no Dask handshake within"),
+        ("400", "answered 'HTTP/1.1'..., not a Dask handshake: it is not a Dask scheduler"),
+        ("garbage", "not a Dask handshake: it is not a Dask scheduler"),
+    ],
+)
 def test_scheduler_that_is_not_dask_is_refused_in_bounded_time(mode, msg, monkeypatch):
     from ftsc import distributed as dist
 
@@ -321,8 +352,23 @@ def test_scheduler_that_is_not_dask_is_refused_in_bounded_time(mode, msg, monkey
     srv, port = _listener(mode)
     try:
         t0 = time.time()
-        rc, err, exc = fuzz_corpus.run_cli(["montecarlo", "--n", "4", "--radius", "1", "--T", "2", "--dt", "1e-3",
-                                            "--bound", "2", "--scheduler", f"tcp://127.0.0.1:{port}"])
+        rc, err, exc = fuzz_corpus.run_cli(
+            [
+                "montecarlo",
+                "--n",
+                "4",
+                "--radius",
+                "1",
+                "--T",
+                "2",
+                "--dt",
+                "1e-3",
+                "--bound",
+                "2",
+                "--scheduler",
+                f"tcp://127.0.0.1:{port}",
+            ]
+        )
         assert exc is None and rc == 2 and msg in err and len(err.strip().splitlines()) == 1, err
         assert time.time() - t0 < 30
     finally:
@@ -334,13 +380,31 @@ def test_http_server_as_scheduler_is_refused_not_hung(monkeypatch):
 
     monkeypatch.setattr(dist, "HANDSHAKE_TIMEOUT_S", 2.0)
     port = _free_port()
-    http = subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    http = subprocess.Popen(
+        [sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         _wait_port(port)
         t0 = time.time()
-        rc, err, exc = fuzz_corpus.run_cli(["montecarlo", "--n", "4", "--radius", "1", "--T", "2", "--dt", "1e-3",
-                                            "--bound", "2", "--scheduler", f"tcp://127.0.0.1:{port}"])
+        rc, err, exc = fuzz_corpus.run_cli(
+            [
+                "montecarlo",
+                "--n",
+                "4",
+                "--radius",
+                "1",
+                "--T",
+                "2",
+                "--dt",
+                "1e-3",
+                "--bound",
+                "2",
+                "--scheduler",
+                f"tcp://127.0.0.1:{port}",
+            ]
+        )
         assert exc is None and rc == 2 and "sent no Dask handshake within 2 s" in err, err
         assert time.time() - t0 < 30
     finally:
@@ -350,11 +414,15 @@ def test_http_server_as_scheduler_is_refused_not_hung(monkeypatch):
 
 def test_nothing_listening_and_bad_ports_are_refused_at_once():
     port = _free_port()
-    for addr, msg in ((f"tcp://127.0.0.1:{port}", "cannot reach the Dask scheduler"),
-                      ("tcp://127.0.0.1:70000", "port in 1-65535"), ("127.0.0.1:abc", "port in 1-65535")):
+    for addr, msg in (
+        (f"tcp://127.0.0.1:{port}", "cannot reach the Dask scheduler"),
+        ("tcp://127.0.0.1:70000", "port in 1-65535"),
+        ("127.0.0.1:abc", "port in 1-65535"),
+    ):
         t0 = time.time()
-        rc, err, exc = fuzz_corpus.run_cli(["montecarlo", "--n", "4", "--radius", "1", "--T", "2", "--dt", "1e-3",
-                                            "--bound", "2", "--scheduler", addr])
+        rc, err, exc = fuzz_corpus.run_cli(
+            ["montecarlo", "--n", "4", "--radius", "1", "--T", "2", "--dt", "1e-3", "--bound", "2", "--scheduler", addr]
+        )
         assert exc is None and rc == 2 and msg in err, err
         assert time.time() - t0 < 15
 
@@ -382,22 +450,49 @@ def test_scheduler_killed_mid_run_one_line_chunks_kept_rerun_resumes(tmp_path):
     addr = f"tcp://127.0.0.1:{port}"
     root = str(TESTS.parent)
     env = dict(os.environ, PYTHONPATH=root)
-    sched = subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    sched = subprocess.Popen(
+        [str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+    )
     worker = None
     try:
         _wait_port(port)
-        worker = subprocess.Popen([str(dask), "worker", addr, "--nthreads", "1", "--no-dashboard", "--host",
-                                   "127.0.0.1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        worker = subprocess.Popen(
+            [str(dask), "worker", addr, "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env=env,
+        )
         out = tmp_path / "mc"
-        args = ["montecarlo", "--n", "240", "--radius", "30", "--T", "6", "--dt", "1e-4", "--bound", "6",
-                "--chunk", "4", "--json", "--out", str(out)]
+        args = [
+            "montecarlo",
+            "--n",
+            "240",
+            "--radius",
+            "30",
+            "--T",
+            "6",
+            "--dt",
+            "1e-4",
+            "--bound",
+            "6",
+            "--chunk",
+            "4",
+            "--json",
+            "--out",
+            str(out),
+        ]
         run = _cli(*args, "--scheduler", addr)
         deadline = time.time() + 180
         while time.time() < deadline and len(list((out / "chunks").glob("chunk_*.npz"))) < 3:
             time.sleep(0.05)
         sched.kill()
-        so, se, = run.communicate(timeout=120)
+        (
+            so,
+            se,
+        ) = run.communicate(timeout=120)
         assert run.returncode == 2, se
         lines = [ln for ln in se.strip().splitlines() if not ln.startswith("monte carlo")]
         assert len(lines) == 1 and "failed" in lines[0] and "rerun the same command to resume" in lines[0], se
@@ -419,10 +514,9 @@ def test_scheduler_killed_mid_run_one_line_chunks_kept_rerun_resumes(tmp_path):
 
 
 def test_sigint_stops_a_compiled_run_within_a_second_and_keeps_the_partial_result(tmp_path):
-    ftsc.simulate(table2_plant(), SYNC, P.observer, [1, 2, 3], [0, 0, 0], T=1e-3, dt=1e-4)   # cached on disk
+    ftsc.simulate(table2_plant(), SYNC, P.observer, [1, 2, 3], [0, 0, 0], T=1e-3, dt=1e-4)  # cached on disk
     out = tmp_path / "run.npz"
-    p = _cli("simulate", "--x1", "1,2,3", "--T", "2000", "--dt", "1e-5", "--save-every", "100000",
-             "--out", str(out))
+    p = _cli("simulate", "--x1", "1,2,3", "--T", "2000", "--dt", "1e-5", "--save-every", "100000", "--out", str(out))
     time.sleep(4.0)
     t0 = time.time()
     p.send_signal(signal.SIGINT)
@@ -437,6 +531,7 @@ def test_sigint_stops_a_compiled_run_within_a_second_and_keeps_the_partial_resul
 def test_nonfinite_G0_is_reported_as_nonfinite_not_singular():
     def G0(x1, x2, t):
         return np.eye(2) * (np.nan if t > 0.05 else 1.0)
+
     plant = ftsc.AffinePlant.from_functions(2, lambda x1, x2, t: np.zeros(2), G0)
     r = ftsc.simulate(plant, ftsc.ZeroInput(), ftsc.IdealEstimate(), [1, 2], [0, 0], T=0.2, dt=1e-2)
     assert r.status == Status.NONFINITE_G0 and "G0 has a non-finite entry at t = 0.06" in r.message
@@ -457,7 +552,7 @@ def test_montecarlo_diverged_runs_are_failures_and_exit_3(capsys):
 def test_montecarlo_observer_settling_compared_with_T_ob_and_tolerance_scales_with_n():
     from ftsc.metrics import observer_tolerance
 
-    assert observer_tolerance(35.0, 1e-4, n=6) == pytest.approx(5 * 35e-4 * 6 ** 0.5)   # 0.0429 > 0.0204 residue
+    assert observer_tolerance(35.0, 1e-4, n=6) == pytest.approx(5 * 35e-4 * 6**0.5)  # 0.0429 > 0.0204 residue
     s = _mc(n=8, chunk=8).summary()
     assert s["observer_late"] == 0 and s["observer_not_settled"] == 0 and s["max_observer_settling_time"] < s["T_ob"]
 
@@ -470,7 +565,7 @@ def test_sync_manifold_derivative_at_extreme_scale():
     for r0 in (1e100, 1e160, 1e200, 1e250):
         x1 = r0 * np.array([0.6, -0.8, 0.0])
         x2 = np.array([3.0, 1.0, -2.0])
-        with np.errstate(over="ignore"):   # s_s itself (~ r^g1) overflows there; its derivative does not
+        with np.errstate(over="ignore"):  # s_s itself (~ r^g1) overflows there; its derivative does not
             _, ds, br = SYNC.switching_manifold(x1, x2)
         mpmath.mp.dps = 40
         r = mpmath.mpf(r0)
@@ -509,13 +604,16 @@ def test_save_says_where_load_finds_it_and_bad_files_are_refused_by_name(tmp_pat
         "bool save_every": lambda p: _write_npz(p, header=np.array(json.dumps({**header, "save_every": True})), **good),
         "string dt": lambda p: _write_npz(p, header=np.array(json.dumps({**header, "dt": "0.001"})), **good),
         "extra field": lambda p: _write_npz(p, header=np.array(json.dumps({**header, "evil": 1})), **good),
-        "missing array": lambda p: _write_npz(p, header=np.array(json.dumps(header)),
-                                              **{k: v for k, v in good.items() if k != "u"}),
+        "missing array": lambda p: _write_npz(
+            p, header=np.array(json.dumps(header)), **{k: v for k, v in good.items() if k != "u"}
+        ),
         "wrong shape": lambda p: _write_npz(p, header=np.array(json.dumps(header)), **{**good, "u": good["u"][:, :2]}),
-        "wrong dtype": lambda p: _write_npz(p, header=np.array(json.dumps(header)),
-                                            **{**good, "x1": good["x1"].astype(np.float32)}),
-        "object array": lambda p: _write_npz(p, header=np.array(json.dumps(header)),
-                                             **{**good, "t": np.array([None] * len(good["t"]), dtype=object)}),
+        "wrong dtype": lambda p: _write_npz(
+            p, header=np.array(json.dumps(header)), **{**good, "x1": good["x1"].astype(np.float32)}
+        ),
+        "object array": lambda p: _write_npz(
+            p, header=np.array(json.dumps(header)), **{**good, "t": np.array([None] * len(good["t"]), dtype=object)}
+        ),
     }
     for name, make in cases.items():
         p = tmp_path / f"{name.replace(' ', '_')}.npz"
@@ -526,6 +624,7 @@ def test_save_says_where_load_finds_it_and_bad_files_are_refused_by_name(tmp_pat
     bomb = tmp_path / "bomb.npz"
     with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as zf:
         from numpy.lib import format as npf
+
         for k in SimulationResult._ARRAYS:
             buf = io.BytesIO()
             shape = (10**12,) if k in ("t", "energy", "path_length") else (10**12, 3)
@@ -553,8 +652,16 @@ def test_reproduce_refusals(tmp_path, monkeypatch):
     # a killed run's temporary folders are removed by the next run
     (tmp_path / ".o.tmp-abc123").mkdir()
     (tmp_path / ".o.old-1-2").mkdir()
-    reproduce(tmp_path / "o", dt=1e-3, T=8.0, formats=("png",), progress=lambda *a: None, fig7_points=11,
-              energy_table=False, sampling=False)
+    reproduce(
+        tmp_path / "o",
+        dt=1e-3,
+        T=8.0,
+        formats=("png",),
+        progress=lambda *a: None,
+        fig7_points=11,
+        energy_table=False,
+        sampling=False,
+    )
     assert sorted(p.name for p in tmp_path.iterdir()) == [".o.lock", "o"]
 
 

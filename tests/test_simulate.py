@@ -51,10 +51,10 @@ def test_theorem3_sliding_ratio_persistence_and_bound_eq37():
         r = simulate(plant, SYNC, P.observer, x1_0, [0.0, 0.0, 0.0], T=12.0, dt=1e-4, save_every=5)
         assert r.success
         s = np.array([np.linalg.norm(SYNC.sliding_variable(a, b)) for a, b in zip(r.x1, r.x2)])
-        t_s = first_time_below(r.t, s, 1e-5)          # s reaches ~0 and stays there
+        t_s = first_time_below(r.t, s, 1e-5)  # s reaches ~0 and stays there
         assert t_s < bound.T_ob + bound.gamma_c2
         st = settling_times(r.t, r.x1, 1e-6)
-        assert np.all(st < bound.T_c)                   # (37)
+        assert np.all(st < bound.T_c)  # (37)
         # ratio persistent after s = 0, until the components are at the 1e-5 level
         t_end = first_time_below(r.t, np.abs(r.x1).max(axis=1), 1e-2 * np.abs(x1_0).min())
         assert ratio_persistence_deviation(r, t_s, t_end) < 1e-4
@@ -67,8 +67,8 @@ def test_time_synchronization_sync_vs_elementwise(x1_0):
     re = simulate(PLANT, EW, OBS, x1_0, [0, 0, 0], T=12.0, dt=dt)
     spread_s = sync_spread(relative_settling_times(rs, 1e-3))
     spread_e = sync_spread(relative_settling_times(re, 1e-3))
-    assert spread_s <= 3 * dt        # Definition 1: the components arrive together
-    assert spread_e > 0.3            # Lemma 4's controller: separate arrivals
+    assert spread_s <= 3 * dt  # Definition 1: the components arrive together
+    assert spread_e > 0.3  # Lemma 4's controller: separate arrivals
     print(f"relative spread sync {spread_s:.2e} s, element-wise {spread_e:.3f} s")
 
 
@@ -92,8 +92,8 @@ def test_theorem1_lub_approached_for_large_initial_state():
         t_meas = _sliding_time(r0, dt)
         assert t_meas == pytest.approx(quad(rate, 1e-3, r0, limit=200)[0], abs=1e-3)
         gaps.append(g1 - (t_meas + tail))
-    assert all(g > 0 for g in gaps)                    # below the LUB ...
-    assert gaps[0] > gaps[1] > gaps[2]                 # ... and approaching it
+    assert all(g > 0 for g in gaps)  # below the LUB ...
+    assert gaps[0] > gaps[1] > gaps[2]  # ... and approaching it
     assert gaps[2] < 0.08
 
 
@@ -108,6 +108,7 @@ def test_rk4_order_4_and_euler_order_1_on_smooth_problem():
 
     def rhs(t, y):
         return np.r_[y[2:], a1 * y[:2] + a2 * y[2:] + dist(t)]
+
     ref = solve_ivp(rhs, (0.0, 1.0), np.r_[x1, x2], method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
     for method, order in (("euler", 1), ("rk4", 4)):
         errs = []
@@ -146,6 +147,7 @@ def _example_arm():
     spec = importlib.util.spec_from_file_location("own_plant_arm", path)
     mod = importlib.util.module_from_spec(spec)
     import sys
+
     sys.modules["own_plant_arm"] = mod
     spec.loader.exec_module(mod)
     return mod.arm_plant()
@@ -164,6 +166,7 @@ def test_user_nonlinear_compiled_plant_two_link_arm():
 def test_singular_G0_stops_with_status():
     def fading_G0(x1, x2, t):
         return np.eye(3) * max(0.0, 1.0 - t)
+
     plant = AffinePlant.from_functions(3, lambda x1, x2, t: 5.0 * x1, fading_G0, table2_plant().eval_disturbance)
     r = simulate(plant, SYNC, OBS, [1, 2, 3], [0, 0, 0], T=3.0, dt=1e-3)
     assert r.status == "singular_G0"
@@ -223,42 +226,56 @@ def test_default_observer_initial_state_and_saving():
     np.testing.assert_array_equal(r.z1[0], 0)
     assert r.t[-1] == pytest.approx(0.1) and r.t[1] == pytest.approx(0.007)
     # energy is exact for the held control
-    assert r.energy[-1] == pytest.approx(np.sum(simulate(PLANT, SYNC, OBS, [1, 2, 3], [0.5, 0, 0], T=0.1, dt=1e-3).u[:-1] ** 2) * 1e-3)
+    assert r.energy[-1] == pytest.approx(
+        np.sum(simulate(PLANT, SYNC, OBS, [1, 2, 3], [0.5, 0, 0], T=0.1, dt=1e-3).u[:-1] ** 2) * 1e-3
+    )
 
 
-@pytest.mark.parametrize("kw,exc,msg", [
-    (dict(x1_0=[1, 2]), InputValueError, r"x1_0 must have shape \(3,\) for plant 'Table 2 plant' with n = 3"),
-    (dict(x2_0=[0, np.nan, 0]), InputValueError, "x2_0 must be finite"),
-    (dict(x1_0=["a", 1, 2]), InputTypeError, "x1_0 must be an array of numbers"),
-    (dict(x1_0=[1 + 1j, 2, 3]), InputTypeError, "x1_0 must be an array of numbers, got a complex"),
-    (dict(dt=0.0), InputValueError, "dt must be finite and > 0"),
-    (dict(T=-1.0), InputValueError, "T must be finite and > 0"),
-    (dict(dt=2.0, T=1.0), InputValueError, "dt = 2.0 must not exceed T"),
-    (dict(T=1.0, dt=0.3), InputValueError, "integer multiple"),
-    (dict(method="rk45"), InputValueError, "method must be one of"),
-    (dict(save_every=0), InputValueError, "save_every must be >= 1"),
-    (dict(save_every=2.5), InputTypeError, "save_every must be an integer"),
-    (dict(save_every=True), InputTypeError, "save_every must be an integer"),
-    (dict(controller="pid"), InputTypeError, r"controller must be an ftsc.Controller \(e.g. ftsc.table2_controller"),
-    (dict(controller=None), InputTypeError, "controller must be an ftsc.Controller"),
-    (dict(plant=None), InputTypeError, r"plant must be an AffinePlant \(e.g. ftsc.table2_plant"),
-    (dict(observer=3), InputTypeError, "observer must be ObserverGains or IdealEstimate"),
-    (dict(observer=False), InputTypeError, r"use ftsc.IdealEstimate\(\) for the true disturbance"),
-    (dict(observer=None), InputTypeError, "observer must be ObserverGains or IdealEstimate"),
-    (dict(z1_0=[0, 0]), InputValueError, r"z1_0 must have shape"),
-    (dict(T=1e9, dt=1e-4), InputValueError, r"keeping 10,000,000,000,001 samples of n = 3 would need 1.56 PiB, more than .* raise save_every"),
-])
+@pytest.mark.parametrize(
+    "kw,exc,msg",
+    [
+        (dict(x1_0=[1, 2]), InputValueError, r"x1_0 must have shape \(3,\) for plant 'Table 2 plant' with n = 3"),
+        (dict(x2_0=[0, np.nan, 0]), InputValueError, "x2_0 must be finite"),
+        (dict(x1_0=["a", 1, 2]), InputTypeError, "x1_0 must be an array of numbers"),
+        (dict(x1_0=[1 + 1j, 2, 3]), InputTypeError, "x1_0 must be an array of numbers, got a complex"),
+        (dict(dt=0.0), InputValueError, "dt must be finite and > 0"),
+        (dict(T=-1.0), InputValueError, "T must be finite and > 0"),
+        (dict(dt=2.0, T=1.0), InputValueError, "dt = 2.0 must not exceed T"),
+        (dict(T=1.0, dt=0.3), InputValueError, "integer multiple"),
+        (dict(method="rk45"), InputValueError, "method must be one of"),
+        (dict(save_every=0), InputValueError, "save_every must be >= 1"),
+        (dict(save_every=2.5), InputTypeError, "save_every must be an integer"),
+        (dict(save_every=True), InputTypeError, "save_every must be an integer"),
+        (
+            dict(controller="pid"),
+            InputTypeError,
+            r"controller must be an ftsc.Controller \(e.g. ftsc.table2_controller",
+        ),
+        (dict(controller=None), InputTypeError, "controller must be an ftsc.Controller"),
+        (dict(plant=None), InputTypeError, r"plant must be an AffinePlant \(e.g. ftsc.table2_plant"),
+        (dict(observer=3), InputTypeError, "observer must be ObserverGains or IdealEstimate"),
+        (dict(observer=False), InputTypeError, r"use ftsc.IdealEstimate\(\) for the true disturbance"),
+        (dict(observer=None), InputTypeError, "observer must be ObserverGains or IdealEstimate"),
+        (dict(z1_0=[0, 0]), InputValueError, r"z1_0 must have shape"),
+        (
+            dict(T=1e9, dt=1e-4),
+            InputValueError,
+            r"keeping 10,000,000,000,001 samples of n = 3 would need 1.56 PiB, more than .* raise save_every",
+        ),
+    ],
+)
 def test_bad_input(kw, exc, msg):
     args = dict(plant=PLANT, controller=SYNC, observer=OBS, x1_0=[1, 2, 3], x2_0=[0, 0, 0], T=1.0, dt=1e-3)
     args.update(kw)
     with pytest.raises(exc, match=msg):
-        simulate(args.pop("plant"), args.pop("controller"), args.pop("observer"), args.pop("x1_0"),
-                 args.pop("x2_0"), **args)
+        simulate(
+            args.pop("plant"), args.pop("controller"), args.pop("observer"), args.pop("x1_0"), args.pop("x2_0"), **args
+        )
 
 
 def test_no_silent_defaults_every_part_of_the_loop_is_required():
     with pytest.raises(TypeError):
-        simulate(PLANT, SYNC, OBS, [1, 2, 3], T=1.0, dt=1e-3)   # x2_0 missing
+        simulate(PLANT, SYNC, OBS, [1, 2, 3], T=1.0, dt=1e-3)  # x2_0 missing
     with pytest.raises(TypeError):
         simulate(x1_0=[1, 2, 3], x2_0=[0, 0, 0], T=1.0, dt=1e-3)
 
@@ -283,7 +300,8 @@ def test_constant_G0_sampled_once_matches_general_path():
 
 def test_constant_singular_G0_stops_at_t0():
     base = table2_plant()
-    plant = AffinePlant(3, base.f0, base.G0, base.disturbance, base.f0_params, np.zeros(9),
-                        base.disturbance_params, G0_constant=True)
+    plant = AffinePlant(
+        3, base.f0, base.G0, base.disturbance, base.f0_params, np.zeros(9), base.disturbance_params, G0_constant=True
+    )
     r = simulate(plant, SYNC, OBS, [1, 2, 3], [0, 0, 0], T=1.0, dt=1e-3)
     assert r.status == "singular_G0" and r.t_fail == 0.0

@@ -46,8 +46,17 @@ def pd_law(x1, x2, zhat, f0v, cp, v):
 def mass_spring(t_raise=0.0, amplitude=0.2, omega=1.0, offset=0.1):
     """The plant; sup ||dDelta/dt|| = amplitude * omega is declared (Assumption 1)."""
     prm = np.array([1.0, 2.0, 4.0, 3.0, 0.2, t_raise])
-    return ftsc.AffinePlant(2, ms_f0, ms_G0, ms_dist, prm, prm, np.array([amplitude, omega, offset]),
-                            delta_bound=amplitude * omega, name="mass-spring")
+    return ftsc.AffinePlant(
+        2,
+        ms_f0,
+        ms_G0,
+        ms_dist,
+        prm,
+        prm,
+        np.array([amplitude, omega, offset]),
+        delta_bound=amplitude * omega,
+        name="mass-spring",
+    )
 
 
 def pd_controller(kp=9.0, kd=6.0):
