@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.ftsc-installed
 TSTAMP := $(VENV)/.ftsc-test-installed
 
-.PHONY: reproduce test lint bench clean
+.PHONY: reproduce test lint docs bench clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,12 @@ lint: $(TSTAMP)
 	$(VENV)/bin/ruff check ftsc tests benchmarks examples
 	$(VENV)/bin/ruff format --check ftsc tests benchmarks examples
 	$(VENV)/bin/mypy
+
+docs: $(TSTAMP)
+	$(PY) -m pip install -q -e '.[test,docs]'
+	rm -rf docs/_build docs/generated
+	$(VENV)/bin/sphinx-build -q -W --keep-going -b html docs docs/_build/html   # warnings are errors
+	@echo "docs: open docs/_build/html/index.html"
 
 bench: $(TSTAMP)
 	$(PY) -m pip install -q -e '.[test,bench]'

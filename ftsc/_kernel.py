@@ -44,7 +44,7 @@ from .observer import _observer_component, _observer_implicit_component
 __all__ = ["Kernel", "Status", "METHODS", "is_compiled"]
 
 
-class Status(enum.StrEnum):
+class Status(enum.StrEnum):  # numpydoc ignore=PR01
     """Outcome of a trajectory (a ``str``: JSON keeps the plain string)."""
 
     SUCCESS = "success"

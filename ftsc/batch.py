@@ -29,12 +29,12 @@ __all__ = ["simulate_batch", "BatchResult"]
 
 
 @dataclass
-class BatchResult:
+class BatchResult:  # numpydoc ignore=PR01
     """Per-trajectory outcomes of :func:`simulate_batch`.
 
     Attributes
     ----------
-    settling_times : (B, n) first time after which |x1_i| <= tol until T (NaN: not settled by T,
+    settling_times : (B, n) first time after which ``|x1_i| <= tol`` until T (NaN: not settled by T,
         or the trajectory stopped early)
     observer_settling_time : (B,) first time after which ||z1 - Delta|| <= observer_tol
     energy, path_length : (B,) (up to the stop, for a trajectory that stopped early)
@@ -126,7 +126,9 @@ def simulate_batch(
     plant, controller, observer, T, dt, method
         As for :func:`ftsc.simulate` (any plant, any controller).
     x1_0, x2_0 : array_like, shape (B, n)
-        Initial states; ``z0_0``/``z1_0`` (B, n) default to x2_0 and 0.
+        Initial states.
+    z0_0, z1_0 : array_like, shape (B, n), optional
+        Initial observer states (default x2_0 and 0).
     tol, observer_tol : float
         Tolerances of the per-trajectory settling times.
     disturbance_params : array_like, shape (B, L), optional

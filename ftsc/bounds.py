@@ -133,6 +133,25 @@ def polyakov_bound(alpha, beta, p, g, chi=1.0):
     ``1/(alpha (1 - p)) + 1/(beta (g - 1))``.  It splits the integral of Lemma 1 at
     V = 1 and drops one term on each side, so it is strictly above :func:`gamma`.
 
+    Parameters
+    ----------
+    alpha, beta : float or array_like
+        Positive gains of the Lyapunov inequality.
+    p, g : float or array_like
+        Exponents with ``p*chi < 1 < g*chi``.
+    chi : float or array_like, optional
+        Outer exponent (default 1).
+
+    Returns
+    -------
+    float or ndarray
+        The bound in seconds, broadcast over the parameters (inf beyond the double range).
+
+    Raises
+    ------
+    ValueError
+        A parameter that is not finite and positive, or ``p*chi < 1 < g*chi`` failing.
+
     References
     ----------
     Lemma 1 of [5]; used in (50) of [1].
@@ -144,11 +163,22 @@ def polyakov_bound(alpha, beta, p, g, chi=1.0):
 
 
 @dataclass(frozen=True)
-class ObserverBound:
+class ObserverBound:  # numpydoc ignore=PR01
     """Parts of the observer bound (14)-(15) of Theorem 2.
 
     ``T_ob = gamma_ob + T_ob2 + T_ob0`` with ``T_ob2 = (sigma + M gamma_ob)/((1 - M h/k1) m)``
     and ``T_ob0 = sigma/m``.
+
+    Attributes
+    ----------
+    gamma_ob : float or ndarray
+        ``gamma(2k1, 2k2, 3/4, (1+lam)/2, 1)``, the first stage (= ``T_ob1``).
+    h, M, m : float or ndarray
+        The constants of Theorem 2: ``h = 1/k1 + (2e/(m k1))^(1/3)``, ``M = k3 + delta``, ``m = k3 - delta``.
+    T_ob1, T_ob2, T_ob0 : float or ndarray
+        The three stages of (14).
+    T_ob : float or ndarray
+        The bound, their sum (s).
     """
 
     gamma_ob: float | np.ndarray
@@ -165,8 +195,18 @@ class ObserverBound:
 
 
 @dataclass(frozen=True)
-class ControllerBound:
-    """Parts of the controller bound (37)/(49): ``T_c = T_ob + gamma_c1 + gamma_c2``."""
+class ControllerBound:  # numpydoc ignore=PR01
+    """Parts of the controller bound (37)/(49): ``T_c = T_ob + gamma_c1 + gamma_c2``.
+
+    Attributes
+    ----------
+    observer : ObserverBound
+        The observer's parts.
+    T_ob, gamma_c1, gamma_c2 : float or ndarray
+        Observer bound, sliding phase (Lemma 3) and reaching phase (s).
+    T_c : float or ndarray
+        The bound (37)/(49), their sum (s).
+    """
 
     observer: ObserverBound
     T_ob: float | np.ndarray
@@ -181,11 +221,20 @@ class ControllerBound:
 
 
 @dataclass(frozen=True)
-class ClassicalControllerBound:
+class ClassicalControllerBound:  # numpydoc ignore=PR01
     """Parts of the classical bound (50): Polyakov's bound applied stage by stage.
 
     ``T_c = T_ob + T_c1 + T_c2`` with ``T_ob = T_ob1 + T_ob2 + T_ob0`` where ``T_ob1``
     is Polyakov's bound for ``V' <= -2k1 V^(3/4) - 2k2 V^((1+lam)/2)``.
+
+    Attributes
+    ----------
+    T_ob1, T_ob2, T_ob0, T_ob : float or ndarray
+        Observer stages and their sum, with Polyakov's bound for the first.
+    T_c1, T_c2 : float or ndarray
+        Polyakov's bounds of the sliding and reaching phases.
+    T_c : float or ndarray
+        The bound (50) (s).
     """
 
     T_ob1: float | np.ndarray
@@ -223,6 +272,27 @@ def observer_bound(*, k1, k2, k3, lam, sigma, delta) -> ObserverBound:
     ``m = k3 - delta``, ``h = 1/k1 + (2e/(m k1))^(1/3)``.
 
     Raises ``ValueError`` if conditions (16) fail.
+
+    Parameters
+    ----------
+    k1, k2, k3 : float or array_like
+        Observer gains of (13), positive; conditions (16): ``k3 > delta`` and ``k1 > M h``.
+    lam : float or array_like
+        Observer exponent, ``lam > 1``.
+    sigma : float or array_like
+        Assumption 1: bound on the initial estimate error ``||z1(0) - Delta(0)||``.
+    delta : float or array_like
+        Assumption 1: bound on ``||dDelta/dt||``.
+
+    Returns
+    -------
+    ObserverBound
+        ``T_ob`` and its parts (``gamma_ob``, ``T_ob2``, ``T_ob0``, ``M``, ``m``, ``h``).
+
+    Raises
+    ------
+    ValueError
+        A gain out of range or conditions (16) failing (the message names the numbers).
 
     References
     ----------
@@ -269,6 +339,31 @@ def controller_bound(*, k1, k2, k3, lam, sigma, delta, alpha1, beta1, p1, g1, al
     ``gamma_c1 = gamma(2 alpha1, 2 beta1, (1+p1)/2, (1+g1)/2, 1)`` (Lemma 3) and
     ``gamma_c2 = gamma(2 alpha2, 2 beta2, (1+p2)/2, (1+g2)/2, 1)``.
 
+    Parameters
+    ----------
+    k1, k2, k3 : float or array_like
+        Observer gains of (13), positive; conditions (16): ``k3 > delta`` and ``k1 > M h``.
+    lam : float or array_like
+        Observer exponent, ``lam > 1``.
+    sigma : float or array_like
+        Assumption 1: bound on the initial estimate error ``||z1(0) - Delta(0)||``.
+    delta : float or array_like
+        Assumption 1: bound on ``||dDelta/dt||``.
+    alpha1, beta1, p1, g1 : float or array_like
+        Manifold (24)/(29): gains > 0, ``1/2 < p1 < 1 < g1 < 4``.
+    alpha2, beta2, p2, g2 : float or array_like
+        Reaching law (28): gains > 0, ``0 < p2 < 1 < g2``.
+
+    Returns
+    -------
+    ControllerBound
+        ``T_c`` and its parts (``T_ob``, ``gamma_c1``, ``gamma_c2``, the observer's parts).
+
+    Raises
+    ------
+    ValueError
+        A gain out of its range after (24), (28), (36), or conditions (16) failing.
+
     References
     ----------
     (37)-(39) and (49) of [1].
@@ -290,6 +385,34 @@ def classical_controller_bound(
     printed form, for comparison only.  The remaining terms are as printed:
     ``(sigma + M gamma_ob)/((1 - M h/k1) m) + sigma/m + 1/(alpha1(1-p1)) +
     1/(beta1(g1-1)) + 1/(alpha2(1-p2)) + 1/(beta2(g2-1))``.
+
+    Parameters
+    ----------
+    k1, k2, k3 : float or array_like
+        Observer gains of (13), positive; conditions (16): ``k3 > delta`` and ``k1 > M h``.
+    lam : float or array_like
+        Observer exponent, ``lam > 1``.
+    sigma : float or array_like
+        Assumption 1: bound on the initial estimate error ``||z1(0) - Delta(0)||``.
+    delta : float or array_like
+        Assumption 1: bound on ``||dDelta/dt||``.
+    alpha1, beta1, p1, g1 : float or array_like
+        Manifold (24)/(29): gains > 0, ``1/2 < p1 < 1 < g1 < 4``.
+    alpha2, beta2, p2, g2 : float or array_like
+        Reaching law (28): gains > 0, ``0 < p2 < 1 < g2``.
+    printed_observer_term : bool, optional
+        Use the observer term as printed in (50) (twice the corrected one; for
+        comparison only). Default False.
+
+    Returns
+    -------
+    ClassicalControllerBound
+        ``T_c``-bar and its parts, stage by stage.
+
+    Raises
+    ------
+    ValueError
+        As :func:`controller_bound`.
 
     References
     ----------

@@ -484,6 +484,17 @@ class SynchronizedController(_SlidingModeController):
     with ``+J``, but (42) gives ``J = -ds_s/dt`` there, so ``-J`` is what (28) is
     (erratum 11 in docs/errata.md).
 
+    Parameters
+    ----------
+    manifold : SlidingManifold
+        Gains of the manifold.
+    reaching : ReachingLaw
+        Gains of the reaching law.
+
+    See Also
+    --------
+    SynchronizedController.from_params : the same from an :class:`ftsc.FTSCParams`.
+
     References
     ----------
     (28)-(36), (41)-(43), Theorems 3-4 of [1].
@@ -513,6 +524,13 @@ class ElementwiseController(_SlidingModeController):
     The trigger s-bar* is taken per component, and (46) carries the factor 2
     (erratum 4 in docs/errata.md).
 
+    Parameters
+    ----------
+    manifold : SlidingManifold
+        Gains of the manifold.
+    reaching : ReachingLaw
+        Gains of the reaching law.
+
     References
     ----------
     (44)-(48), Lemma 4 of [1].
@@ -541,7 +559,19 @@ class ZeroInput(Controller):
 
 
 def table2_controller(kind: str = "sync", params: FTSCParams | None = None) -> _SlidingModeController:
-    """The paper's controller with Table 2 gains: ``"sync"`` (28) or ``"elementwise"`` (44)."""
+    """The paper's controller with Table 2 gains: ``"sync"`` (28) or ``"elementwise"`` (44).
+
+    Parameters
+    ----------
+    kind : {'sync', 'elementwise'}
+        The synchronized (28) or the element-wise (44) controller.
+    params : FTSCParams, optional
+        Gains to use (default :func:`ftsc.table2`).
+
+    Returns
+    -------
+    SynchronizedController or ElementwiseController
+    """
     kinds = {"sync": SynchronizedController, "elementwise": ElementwiseController}
     C.choice("kind", kind, tuple(kinds))
     from .params import table2

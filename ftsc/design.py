@@ -26,7 +26,7 @@ __all__ = ["design_for_deadline", "Design", "explicit_overshoot", "Overshoot"]
 
 
 @dataclass(frozen=True)
-class Design:
+class Design:  # numpydoc ignore=PR01
     """Result of :func:`design_for_deadline`."""
 
     params: FTSCParams
@@ -101,6 +101,23 @@ def explicit_overshoot(params: FTSCParams, dt, radius, *, x2_radius=None, z0_rad
     (29), ||s(0)|| <= R_x2 + alpha1 R^p1 + beta1 R^g1 for the reaching law (28), and
     ||z0(0) - x2(0)|| <= R_z0 for the observer (13).  The implicit discretization
     does not overshoot at any dt.
+
+    Parameters
+    ----------
+    params : FTSCParams
+        The gains.
+    dt : float
+        Control period.
+    radius : float
+        Radius R of the ball of x1(0).
+    x2_radius, z0_radius : float, optional
+        Radii of x2(0) and of z0(0) - x2(0) (default R).
+
+    Returns
+    -------
+    list of Overshoot
+        One entry per law that overshoots (the law, the radius the ball reaches for it,
+        where overshooting starts, and the largest safe period); empty when none does.
     """
     from .implicit import explicit_overshoot_radius
 
@@ -164,6 +181,29 @@ def design_for_deadline(
     that overshoots on that ball (:func:`explicit_overshoot`): ``Design.overshoot``
     lists where, and a warning says so -- the implicit discretization has no such
     limit (``ftsc design`` refuses unless ``--discretization`` is given).
+
+    Parameters
+    ----------
+    params : FTSCParams
+        The gains to scale (exponents, eps, sigma and delta are kept).
+    deadline : float
+        The bound D wanted, in seconds.
+    observer_share : float, optional
+        Largest share of D given to the observer's T_ob (default 0.25).
+    plant : AffinePlant, optional
+        Checked against delta (Assumption 1) first.
+    dt : float, optional
+        Control period for the explicit-overshoot check (with ``radius``).
+    radius : float, optional
+        Radius R of the ball of x1(0) for that check.
+    x2_radius, z0_radius : float, optional
+        Radii of x2(0) and of z0(0) - x2(0) (default R).
+
+    Returns
+    -------
+    Design
+        The scaled parameters, T_c, T_ob, the two scale factors and any overshoot found;
+        ``Design.controller(kind)`` builds the controller, ``Design.verify`` checks it by Monte Carlo.
 
     Raises
     ------

@@ -53,7 +53,22 @@ def first_time_below(t, values, tol) -> float:
 
 
 def settling_times(t, x1, tol=1e-4) -> np.ndarray:
-    """Per-component settling times of ``x1`` (shape (N, n)) at ``tol`` (scalar or (n,))."""
+    """Per-component settling times of ``x1`` (shape (N, n)) at ``tol`` (scalar or (n,)).
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Sample times.
+    x1 : array_like, shape (N, n)
+        Samples of x1.
+    tol : float or array_like (n,), optional
+        Tolerance on ``|x1_i|`` (default 1e-4).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        First time after which ``|x1_i| <= tol_i`` until the end (NaN if never).
+    """
     x1 = np.asarray(x1, float)
     tol = np.broadcast_to(_check_tol(tol), (x1.shape[1],))
     return np.array([first_time_below(t, np.abs(x1[:, i]), tol[i]) for i in range(x1.shape[1])])
@@ -76,6 +91,20 @@ def relative_settling_times(result, r=1e-3, t_ref=None) -> np.ndarray:
     Components of a ratio-persistent state shrink in fixed ratio, so they cross
     tolerances proportional to their size at the same instant.  ``t_ref``
     defaults to :func:`default_reference_time`.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`ftsc.simulate`.
+    r : float, optional
+        Relative level (default 1e-3).
+    t_ref : float, optional
+        Reference instant (default :func:`default_reference_time`).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Per-component settling times at the relative tolerances.
     """
     if not (0 < r < 1):
         raise InputValueError(f"relative tolerance r must satisfy 0 < r < 1, got {r}")
@@ -92,7 +121,18 @@ def relative_settling_times(result, r=1e-3, t_ref=None) -> np.ndarray:
 
 
 def sync_spread(times) -> float:
-    """max - min of settling times (NaN if any component never settles)."""
+    """max - min of settling times (NaN if any component never settles).
+
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        Per-component settling times.
+
+    Returns
+    -------
+    float
+        ``max - min`` in seconds (NaN if one is NaN).
+    """
     times = np.asarray(times, float)
     if np.any(np.isnan(times)):
         return float("nan")
@@ -100,19 +140,56 @@ def sync_spread(times) -> float:
 
 
 def control_energy(result) -> float:
-    """E = sum_i int_0^T u_i^2 dt (exact for the held control)."""
+    """E = sum_i int_0^T u_i^2 dt (exact for the held control).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`ftsc.simulate`.
+
+    Returns
+    -------
+    float
+        The energy E of Section 4.
+    """
     return float(result.energy[-1])
 
 
 def path_length(result, t_a=None, t_b=None) -> float:
-    """int_{t_a}^{t_b} ||dx1/dt|| dt (default: the whole run)."""
+    """int_{t_a}^{t_b} ||dx1/dt|| dt (default: the whole run).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`ftsc.simulate`.
+    t_a, t_b : float, optional
+        The window (default: the whole run).
+
+    Returns
+    -------
+    float
+        The path length of x1.
+    """
     ka = 0 if t_a is None else int(np.searchsorted(result.t, t_a))
     kb = len(result.t) - 1 if t_b is None else min(int(np.searchsorted(result.t, t_b)), len(result.t) - 1)
     return float(result.path_length[kb] - result.path_length[ka])
 
 
 def path_length_ratio(result, t_a=None, t_b=None) -> float:
-    """Path length over the straight-line distance ||x1(t_a) - x1(t_b)|| (1 = a straight line)."""
+    """Path length over the straight-line distance ||x1(t_a) - x1(t_b)|| (1 = a straight line).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`ftsc.simulate`.
+    t_a, t_b : float, optional
+        The window (default: the whole run).
+
+    Returns
+    -------
+    float
+        The ratio (>= 1).
+    """
     ka = 0 if t_a is None else int(np.searchsorted(result.t, t_a))
     kb = len(result.t) - 1 if t_b is None else min(int(np.searchsorted(result.t, t_b)), len(result.t) - 1)
     chord = float(np.linalg.norm(result.x1[ka] - result.x1[kb]))
@@ -120,9 +197,21 @@ def path_length_ratio(result, t_a=None, t_b=None) -> float:
 
 
 def ratio_persistence_deviation(result, t_start, t_end) -> float:
-    """max over pairs k != j and t in [t_start, t_end] of |x1_k/x1_j - c_kj| / |c_kj|, c_kj at t_start.
+    """max over pairs k != j and t in [t_start, t_end] of ``|x1_k/x1_j - c_kj| / |c_kj|``, c_kj at t_start.
 
     Components that are exactly zero at t_start are left out (their ratio is undefined).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`ftsc.simulate`.
+    t_start, t_end : float
+        The window.
+
+    Returns
+    -------
+    float
+        The largest relative deviation of the ratios (0: ratio persistent).
     """
     ka = int(np.searchsorted(result.t, t_start))
     kb = int(np.searchsorted(result.t, t_end, side="right"))
@@ -153,7 +242,20 @@ def observer_tolerance(k3, dt, floor=1e-2, n=1) -> float:
 
 
 def observer_settling_time(result, tol=1e-2) -> float:
-    """First time after which ||z1 - Delta|| <= tol (the observer has converged)."""
+    """First time after which ||z1 - Delta|| <= tol (the observer has converged).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`ftsc.simulate`.
+    tol : float, optional
+        Level of ``||z1 - Delta||`` (default 1e-2; see :func:`observer_tolerance`).
+
+    Returns
+    -------
+    float
+        Seconds, NaN if the observer never settles.
+    """
     tol = float(_check_tol(tol))
     err = np.linalg.norm(result.z1 - result.delta, axis=1)
     return first_time_below(result.t, err, tol)
@@ -164,6 +266,23 @@ def summarize(result, tol=1e-4, rel=1e-3, observer_tol=1e-2) -> dict:
 
     A run that stopped early (``status`` other than success) has no settling
     times: they are None (a component that is 0 at the stop has not settled).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`ftsc.simulate`.
+    tol : float, optional
+        Absolute settling tolerance (default 1e-4).
+    rel : float, optional
+        Relative settling level of :func:`relative_settling_times` (default 1e-3).
+    observer_tol : float, optional
+        Observer settling level (default 1e-2).
+
+    Returns
+    -------
+    dict
+        Settling times (absolute and relative), spreads, energy, path-length ratio,
+        observer settling time, chattering metrics, status.
     """
     st = settling_times(result.t, result.x1, tol)
     rst = relative_settling_times(result, rel)
@@ -207,6 +326,16 @@ def chattering(result) -> dict:
     computed online at every control step (exact whatever ``save_every``);
     otherwise they are computed from the saved samples.  The steady-state
     accuracy is the largest ||x1|| over the last 10 % of the run.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`ftsc.simulate`.
+
+    Returns
+    -------
+    dict
+        ``chattering_index``, ``chattering_index_second_half`` (1/s) and ``steady_state_max_x1``.
     """
     online = (result.meta or {}).get("online")
     if online and result.success:

@@ -59,12 +59,40 @@ def _ball(rng, n, radius, sphere):
 def sample_initial_states(
     n_traj, radius, *, n, seed=0, start=0, sphere=False, x2_radius=None, z0_radius=0.0, sigma=0.0, delta0=None
 ):
-    """Initial states of trajectories ``start .. start + n_traj - 1``: (x1, x2, z0, z1), each (n_traj, n).
+    """Initial states (x1, x2, z0, z1), each (n_traj, n), of the trajectories numbered ``start`` to ``start + n_traj - 1``.
 
     ``z0 = x2 + e0`` with ||e0|| <= ``z0_radius``; ``z1 = Delta(0) + e1`` with
     ||e1|| <= ``sigma`` (both uniform in the ball).  ``delta0`` is Delta(0): an
     (n,) array, or a function ``delta0(x1, x2)`` for a disturbance that depends
     on the state (default zero).
+
+    Parameters
+    ----------
+    n_traj : int
+        Number of trajectories.
+    radius : float
+        Radius R of the ball of x1(0).
+    n : int
+        Plant dimension.
+    seed : int, optional
+        Seed; trajectory i draws from ``SeedSequence(seed, spawn_key=(i,))``, so the
+        states do not depend on how a run is split (default 0).
+    start : int, optional
+        Number of the first trajectory (default 0).
+    sphere : bool, optional
+        x1(0), x2(0) on the sphere instead of in the ball (default False).
+    x2_radius : float, optional
+        Radius for x2(0) (default R).
+    z0_radius : float, optional
+        Radius of the observer's initial error ``z0(0) - x2(0)`` (default 0).
+    sigma : float, optional
+        Radius of ``z1(0) - Delta(0)`` (Assumption 1; default 0).
+    delta0 : array_like (n,) or callable, optional
+        Delta(0), or ``delta0(x1, x2)`` (default zero).
+
+    Returns
+    -------
+    x1, x2, z0, z1 : ndarray, shape (n_traj, n)
     """
     n_traj = C.integer("n_traj", n_traj)
     n = C.integer("n", n)
@@ -92,7 +120,7 @@ def sample_initial_states(
 
 
 @dataclass
-class MonteCarloResult:
+class MonteCarloResult:  # numpydoc ignore=PR01
     """Per-trajectory results and the certification summary of :func:`run_montecarlo`."""
 
     x1_0: np.ndarray
@@ -392,6 +420,10 @@ def run_montecarlo(
         refused); ``scheduler`` is a Dask address ``tcp://host:port`` or
         ``"local"`` (``None``: this process).  A folder another live run holds
         is refused (naming its PID) unless ``wait``, which queues behind it.
+    wait : bool
+        Wait for another run holding ``out`` instead of refusing (default False).
+    progress : stream or None
+        Where the progress line goes (default ``sys.stderr``; None: silent).
     method, discretization, substeps
         As for :func:`ftsc.simulate`: the integrator, the explicit or implicit
         sampled-data laws, the integration substeps per control period ``dt``.
@@ -406,6 +438,18 @@ def run_montecarlo(
     MonteCarloResult
         ``.summary()["failures"]`` counts the trajectories that settle after the
         bound, do not settle by T, or stop early; 0 certifies the bound on the sample.
+
+    Raises
+    ------
+    ValueError, TypeError
+        Bad input (``ftsc.InputError``), a plant whose declared delta exceeds
+        ``params``', a horizon shorter than the bound, another run's folder.
+    ftsc.distributed.SchedulerError
+        The Dask cluster failed; finished chunks are kept and a rerun resumes.
+
+    References
+    ----------
+    Theorem 3, (37) of [1].
     """
     from .checkpoint import ChunkStore
 
@@ -557,6 +601,25 @@ def radius_sweep(plant, controller, params, radii, n, out=None, **kw) -> list[di
     """Worst observed settling time for each radius (the LUB is approached as ||x0|| grows).
 
     With ``out``, each radius checkpoints into ``out/R<radius>``.
+
+    Parameters
+    ----------
+    plant, controller, params
+        As for :func:`run_montecarlo`.
+    radii : sequence of float
+        The radii R.
+    n : int
+        Trajectories per radius.
+    out : path, optional
+        Folder for the checkpoints (one subfolder per radius).
+    **kw
+        Further keywords of :func:`run_montecarlo`.
+
+    Returns
+    -------
+    list of dict
+        Per radius: ``max_settling_time``, ``tightness`` (max / T_c), ``violations``,
+        ``diverged``, ``failures``, the bounds and gammas.
     """
     from pathlib import Path
 
@@ -592,6 +655,15 @@ def plot_histogram(res: MonteCarloResult):
     The bounds lie far to the right of the data (that is the finding), so the
     axis is zoomed on the data and the bounds are written out with an arrow
     instead of squeezing 10,000 runs into one bar.
+
+    Parameters
+    ----------
+    res : MonteCarloResult
+        A run of :func:`run_montecarlo`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     import matplotlib.pyplot as plt
 
@@ -624,7 +696,17 @@ def plot_histogram(res: MonteCarloResult):
 
 
 def plot_sweep(rows):
-    """Worst observed settling time against the radius, with T_c, T_c-bar, gamma_c1 and gamma_c1 + gamma_c2."""
+    """Worst observed settling time against the radius, with T_c, T_c-bar, gamma_c1 and gamma_c1 + gamma_c2.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The output of :func:`radius_sweep`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib.pyplot as plt
 
     R = [r["radius"] for r in rows]

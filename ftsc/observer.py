@@ -125,6 +125,11 @@ def observer_rhs(z0, z1, x2, known, gains: ObserverGains):
         ``f0 + G0 u``.
     gains : ObserverGains
 
+    Returns
+    -------
+    dz0, dz1 : ndarray, shape (n,)
+        The right-hand side of (13).
+
     References
     ----------
     (13) of [1], in the output-error form (erratum 1 in docs/errata.md).

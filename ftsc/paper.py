@@ -918,6 +918,40 @@ def reproduce(
     The folder is written to a temporary sibling and moved into place at the end,
     so an interrupted run never leaves a complete-looking report.  A folder that
     holds anything but a previous reproduction is refused unless ``force``.
+
+    Parameters
+    ----------
+    out : path, optional
+        The folder (default ``results/paper``).
+    dt, T : float, optional
+        Step and horizon of the two runs (default 1e-5 s and 20 s).
+    formats : sequence of {'png', 'pdf', 'svg'}, optional
+        Figure formats (default png and pdf).
+    force : bool, optional
+        Replace a folder that holds something else (default False).
+    progress : callable, optional
+        Called with one line per step (default ``print``).
+    fig7_points : int, optional
+        Points of the Fig. 7 curve (default 241).
+    energy_table, energy_n : bool, int, optional
+        The table of E against E-bar over random initial states (default on, 300 states).
+    sampling, sampling_n : bool, int, optional
+        The sampled-data section (explicit against implicit laws) and its Monte Carlo size.
+
+    Returns
+    -------
+    dict
+        The summary written to ``summary.json``: the numbers of both readings of
+        Section 4, the bounds, the verdicts.
+
+    Raises
+    ------
+    ReproduceError
+        A horizon too short for the arrivals, an unusable or foreign ``out``.
+
+    References
+    ----------
+    Section 4, Figs. 1-7, (49)-(50) of [1].
     """
     formats = tuple(formats)
     bad = [f for f in formats if f not in ("png", "pdf", "svg")]

@@ -71,7 +71,24 @@ def _scalar(name, value):
 
 @dataclass(frozen=True)
 class ObserverGains:
-    """Gains of the fixed-time disturbance observer (13): k1, k2, k3 > 0, lam > 1."""
+    """Gains of the fixed-time disturbance observer (13): k1, k2, k3 > 0, lam > 1.
+
+    Parameters
+    ----------
+    k1, k2, k3 : float
+        Positive gains of (13); with a plant's delta, (16) needs ``k3 > delta`` and ``k1 > M h``.
+    lam : float
+        Exponent ``lam > 1`` of the ``sig^lam`` term.
+
+    Raises
+    ------
+    ValueError
+        A gain that is not finite and positive, or ``lam <= 1``.
+
+    References
+    ----------
+    (13), (16) of [1].
+    """
 
     k1: float
     k2: float
@@ -91,7 +108,26 @@ class ObserverGains:
 
 @dataclass(frozen=True)
 class SlidingManifold:
-    """Sliding manifold (24)/(29): alpha1, beta1 > 0, 1/2 < p1 < 1, 1 < g1 < 4, eps > 0."""
+    """Sliding manifold (24)/(29): alpha1, beta1 > 0, 1/2 < p1 < 1, 1 < g1 < 4, eps > 0.
+
+    Parameters
+    ----------
+    alpha1, beta1 : float
+        Positive gains of (24)/(29).
+    p1, g1 : float
+        Exponents, ``1/2 < p1 < 1 < g1 < 4`` (the range after (36)).
+    eps : float
+        Switching radius of (29) (theta of Table 2): inside it the smooth branch (35)-(36).
+
+    Raises
+    ------
+    ValueError
+        A value out of its range, naming it.
+
+    References
+    ----------
+    (24), (29), (35)-(36) of [1].
+    """
 
     alpha1: float
     beta1: float
@@ -117,7 +153,24 @@ class SlidingManifold:
 
 @dataclass(frozen=True)
 class ReachingLaw:
-    """Reaching law of (28): alpha2, beta2 > 0, 0 < p2 < 1 < g2."""
+    """Reaching law of (28): alpha2, beta2 > 0, 0 < p2 < 1 < g2.
+
+    Parameters
+    ----------
+    alpha2, beta2 : float
+        Positive gains of (28).
+    p2, g2 : float
+        Exponents, ``0 < p2 < 1 < g2``.
+
+    Raises
+    ------
+    ValueError
+        A value out of its range, naming it.
+
+    References
+    ----------
+    (28) of [1].
+    """
 
     alpha2: float
     beta2: float
@@ -142,6 +195,18 @@ class DisturbanceBounds:
 
     In the proof of Theorem 2, sigma bounds the initial error of the disturbance
     estimate (T_ob0 <= sigma/m), not only ||Delta(0)|| (erratum 6 in docs/errata.md).
+
+    Parameters
+    ----------
+    sigma : float
+        ``sigma >= ||z1(0) - Delta(0)||`` (>= 0).
+    delta : float
+        ``delta >= sup ||dDelta/dt||`` (>= 0).
+
+    Raises
+    ------
+    ValueError
+        A negative or non-finite value.
     """
 
     sigma: float
@@ -183,6 +248,22 @@ class FTSCParams:
 
     Use :func:`table2` for the paper's preset and :meth:`replace` to override
     parameters by their paper symbols, e.g. ``table2().replace(k1=12)``.
+
+    Parameters
+    ----------
+    observer : ObserverGains
+        Gains of observer (13).
+    manifold : SlidingManifold
+        Sliding manifold (24)/(29).
+    reaching : ReachingLaw
+        Reaching law (28).
+    disturbance : DisturbanceBounds
+        sigma and delta of Assumption 1.
+
+    Raises
+    ------
+    ValueError
+        Conditions (16) failing for these gains and delta (the message names the numbers).
     """
 
     observer: ObserverGains
@@ -283,6 +364,16 @@ def table2(sigma: float = TABLE2_SIGMA) -> FTSCParams:
     theta = 1e-4 of Table 2 is the switching radius eps of (29)/(45); sigma is not
     given by the paper, and defaults to :data:`TABLE2_SIGMA`, the value for which
     (49) and (50) give the printed 9.3019 s and 19.2464 s.
+
+    Parameters
+    ----------
+    sigma : float, optional
+        Assumption 1's sigma (default :data:`TABLE2_SIGMA` = 0.6486).
+
+    Returns
+    -------
+    FTSCParams
+        Table 2's observer, manifold and reaching gains with ``delta = 0.657``.
     """
     return FTSCParams(
         observer=ObserverGains(k1=10.0, k2=50.0, k3=20.0, lam=11.0 / 9.0),

@@ -110,6 +110,16 @@ class SinusoidalDisturbance:
 
     Its Assumption-1 constants are exact: ``||Delta(0)||`` and
     ``sup ||dDelta/dt|| <= ||amplitude * omega||``.
+
+    Parameters
+    ----------
+    offset, amplitude, omega, phase : array_like, shape (n,) or (1,)
+        Per-component constants (length-1 arrays broadcast to n).
+
+    Raises
+    ------
+    ValueError
+        Arrays of different lengths, or non-finite values.
     """
 
     offset: np.ndarray
@@ -150,7 +160,14 @@ class SinusoidalDisturbance:
 
 
 def table2_disturbance() -> SinusoidalDisturbance:
-    """Delta(t) = [2, 3 sin(0.02 pi t), 4 sin(0.05 pi t + pi/2)] of Table 2."""
+    """Delta(t) = [2, 3 sin(0.02 pi t), 4 sin(0.05 pi t + pi/2)] of Table 2.
+
+    Returns
+    -------
+    SinusoidalDisturbance
+        ``offset = [2, 0, 0]``, ``amplitude = [0, 3, 4]``, ``omega = [0, 0.02 pi, 0.05 pi]``,
+        ``phase = [0, 0, pi/2]``.
+    """
     return SinusoidalDisturbance(
         offset=np.array([2.0, 0.0, 0.0]),
         amplitude=np.array([0.0, 3.0, 4.0]),
@@ -415,6 +432,30 @@ def linear_plant(
     ``A1``/``A2`` may be scalars (times the identity), vectors (diagonal) or n x n
     matrices; ``G0`` defaults to the identity; the disturbance defaults to zero.
     The dimension n is taken from the first of A1, A2, c, G0 that is not a scalar.
+
+    Parameters
+    ----------
+    A1, A2 : float, array_like (n,) or (n, n)
+        The gains of ``x1`` and ``x2`` in f0 (``A2`` default 0).
+    c : float or array_like (n,), optional
+        Constant term of f0 (default 0).
+    G0 : float, array_like (n,) or (n, n), optional
+        Constant input matrix, invertible (default the identity).
+    disturbance : SinusoidalDisturbance, optional
+        Delta(t) (default zero); its Assumption-1 constants become the plant's.
+    name : str, optional
+        Name shown in results and messages.
+
+    Returns
+    -------
+    AffinePlant
+        A plant of the built-in compiled functions (it runs on every kernel, the
+        vectorized batch kernel included when G0 is diagonal).
+
+    Raises
+    ------
+    ValueError
+        Shapes that disagree, a singular G0, or a disturbance of another dimension.
     """
     given = {"A1": A1, "A2": A2, "c": c, "G0": G0}
     arrs = {k: (None if v is None else C.real(k, v)) for k, v in given.items()}
@@ -476,7 +517,20 @@ def linear_plant(
 
 
 def table2_plant(disturbance: SinusoidalDisturbance | None = None, f0_gain: float = 5.0) -> AffinePlant:
-    """The plant of Table 2: n = 3, f0 = 5 x1 ("f0 = 5x", read as 5 x1), G0 = 2 I, Delta of Table 2."""
+    """The plant of Table 2: n = 3, f0 = 5 x1 ("f0 = 5x", read as 5 x1), G0 = 2 I, Delta of Table 2.
+
+    Parameters
+    ----------
+    disturbance : SinusoidalDisturbance, optional
+        Delta(t) (default :func:`table2_disturbance`).
+    f0_gain : float, optional
+        The gain of f0 = f0_gain x1 (default 5).
+
+    Returns
+    -------
+    AffinePlant
+        The plant (7) of Section 4 with n = 3.
+    """
     return linear_plant(
         A1=f0_gain * np.ones(3),
         G0=2.0 * np.ones(3),

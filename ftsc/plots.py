@@ -57,7 +57,7 @@ def _results(results):
 
 
 def plot_response(results, labels=None, *, tol=1e-4, t_max=None):
-    """Any run, or several, of any dimension n: x1, |x1| (log) with the tolerance, u, and the observer error.
+    """Any run, or several, of any dimension n: x1, ``|x1|`` (log) with the tolerance, u, and the observer error.
 
     Parameters
     ----------
@@ -67,7 +67,7 @@ def plot_response(results, labels=None, *, tol=1e-4, t_max=None):
     labels : list of str, optional
         One label per run (default: the controller name and the plant).
     tol : float
-        Settling tolerance drawn on the |x1| panel; the legend gives each
+        Settling tolerance drawn on the ``|x1|`` panel; the legend gives each
         component's settling time at it.
     t_max : float, optional
         Right end of the time axis.
@@ -140,7 +140,19 @@ def _need_pair(sync, ew, fig):
 
 
 def plot_states(sync, ew, t_max=None):
-    """Fig. 1: x1 and x2 under both controllers (time axis up to ``t_max``); for one run use :func:`plot_response`."""
+    """Fig. 1: x1 and x2 under both controllers (time axis up to ``t_max``); for one run use :func:`plot_response`.
+
+    Parameters
+    ----------
+    sync, ew : SimulationResult
+        Runs of the synchronized (28) and the element-wise (44) controller, n = 3.
+    t_max : float, optional
+        End of the time axis (default: the run's).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     _need_pair(sync, ew, "Fig. 1")
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, constrained_layout=True)
     for row, (res, label) in enumerate(((sync, SYNC_LABEL), (ew, EW_LABEL))):
@@ -168,13 +180,28 @@ def _rel_arrivals(res, rel):
 
 
 def plot_abs_states(sync, ew, tol=1e-4, t_max=None, rel=1e-3):
-    """Fig. 2: |x1,j(t)| / |x1,j(0)| on a log scale; each axis's arrival at a tolerance relative to its size.
+    """Fig. 2: ``|x1,j(t)| / |x1,j(0)|`` on a log scale; each axis's arrival at a tolerance relative to its size.
 
     Ratio-persistent components shrink in fixed ratio, so they cross levels
     relative to their size together; the legend gives those arrivals (at
-    ``rel`` |x1,j(t_ref)|, see :func:`ftsc.metrics.relative_settling_times`) and
+    ``rel * |x1,j(t_ref)|``, see :func:`ftsc.metrics.relative_settling_times`) and
     the absolute ones at ``tol``.  The synchronized panel zooms on its common
     arrival; the element-wise arrivals are apart, marked on the main axis.
+
+    Parameters
+    ----------
+    sync, ew : SimulationResult
+        Runs of the synchronized (28) and the element-wise (44) controller, n = 3.
+    tol : float, optional
+        Absolute tolerance drawn (default 1e-4).
+    t_max : float, optional
+        End of the time axis (default: the run's).
+    rel : float, optional
+        Relative level of the arrivals (default 1e-3).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     _need_pair(sync, ew, "Fig. 2")
     fig, axes = plt.subplots(2, 1, figsize=(9, 7.5), sharex=True, constrained_layout=True)
@@ -221,7 +248,19 @@ def plot_abs_states(sync, ew, tol=1e-4, t_max=None, rel=1e-3):
 
 
 def plot_inputs(sync, ew, t_max=None):
-    """Fig. 3: control inputs under both controllers, on one arcsinh scale (no kinks it would invent)."""
+    """Fig. 3: control inputs under both controllers, on one arcsinh scale (no kinks it would invent).
+
+    Parameters
+    ----------
+    sync, ew : SimulationResult
+        Runs of the synchronized (28) and the element-wise (44) controller, n = 3.
+    t_max : float, optional
+        End of the time axis (default: the run's).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     _need_pair(sync, ew, "Fig. 3")
     fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, sharey=True, constrained_layout=True)
     for ax, res, label in ((axes[0], sync, SYNC_LABEL), (axes[1], ew, EW_LABEL)):
@@ -250,6 +289,21 @@ def plot_energy_and_ratios(sync, ew, t_ob=None, t_end=None, t_max=None):
     The energy gap opens in the first fraction of a second, so time is
     logarithmic there.  The ratios are shown as their relative change (%) from
     their value at t_ob, the measured settling time of the observer.
+
+    Parameters
+    ----------
+    sync, ew : SimulationResult
+        Runs of the synchronized (28) and the element-wise (44) controller, n = 3.
+    t_ob : float, optional
+        Measured observer settling time t_ob, marked (default: none).
+    t_end : float, optional
+        End of the ratio window (default: the synchronized arrival).
+    t_max : float, optional
+        End of the time axis (default: the run's).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     _need_pair(sync, ew, "Fig. 4")
     fig, axes = plt.subplots(2, 1, figsize=(9, 7.5), constrained_layout=True)
@@ -299,7 +353,19 @@ def plot_energy_and_ratios(sync, ew, t_ob=None, t_end=None, t_max=None):
 
 
 def plot_trajectories(sync, ew, t_ob=None):
-    """Fig. 5: trajectories of x1 under both controllers: a 3-D view and its three projections (n = 3)."""
+    """Fig. 5: trajectories of x1 under both controllers: a 3-D view and its three projections (n = 3).
+
+    Parameters
+    ----------
+    sync, ew : SimulationResult
+        Runs of the synchronized (28) and the element-wise (44) controller, n = 3.
+    t_ob : float, optional
+        Measured observer settling time t_ob, marked on the trajectories.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     from mpl_toolkits.mplot3d import Axes3D  # noqa: F401
 
     _need_pair(sync, ew, "Fig. 5")
@@ -350,7 +416,21 @@ def plot_trajectories(sync, ew, t_ob=None):
 
 
 def plot_bounds(sync, T_c, T_c_classical, tol=1e-4):
-    """Fig. 6: |x1,j| under the synchronized controller with T_c (49) and T_c-bar (50)."""
+    """Fig. 6: ``|x1,j|`` under the synchronized controller with T_c (49) and T_c-bar (50).
+
+    Parameters
+    ----------
+    sync : SimulationResult
+        A run of the synchronized controller.
+    T_c, T_c_classical : float
+        The bounds (49) and (50) to draw.
+    tol : float, optional
+        Tolerance of the measured arrival drawn (default 1e-4).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = plt.subplots(figsize=(10, 4.8), constrained_layout=True)
     k = _thin(sync)
     for i in range(sync.n):
@@ -371,7 +451,19 @@ def plot_bounds(sync, T_c, T_c_classical, tol=1e-4):
 
 
 def plot_bound_ratio(w, ratio):
-    """Fig. 7: T_c-bar / T_c against varpi (alpha1 = alpha2 = varpi, beta1 = beta2 = 1/varpi)."""
+    """Fig. 7: T_c-bar / T_c against varpi (alpha1 = alpha2 = varpi, beta1 = beta2 = 1/varpi).
+
+    Parameters
+    ----------
+    w : array_like
+        Values of varpi.
+    ratio : array_like
+        T_c-bar / T_c at each.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     ax.loglog(w, ratio, color="tab:blue")
     ax.axhline(1.0, color="k", ls=":", lw=0.8, label="ratio = 1")

@@ -91,10 +91,25 @@ def sampling_study(
 
     Parameters
     ----------
-    periods : control periods h to compare.
-    T, substeps, method : horizon, and the plant's integration per period (RK4 with 10 substeps by default).
-    x1_0 : the initial x1 (x2(0) = 0, observer from z0(0) = x2(0), z1(0) = 0).
-    deadline, deadline_n, deadline_radius, deadline_h : the gain design checked by Monte Carlo.
+    periods : sequence of float
+        Control periods h to compare.
+    T : float
+        Horizon in seconds.
+    substeps, method : int, str
+        The plant's integration per period (RK4 with 10 substeps by default).
+    x1_0 : sequence of float
+        The initial x1 (x2(0) = 0, observer from z0(0) = x2(0), z1(0) = 0).
+    deadline, deadline_n, deadline_radius, deadline_h : float, int, float, float
+        The gain design checked by Monte Carlo: deadline D, trajectories, radius, period.
+    progress : callable, optional
+        Called with one line of text per step of the study (default: silent).
+
+    Returns
+    -------
+    dict
+        ``rows`` (one per period, controller and discretization: status, settling,
+        spread, energy, chattering index, steady-state accuracy), ``runs`` (for the
+        figure), ``design`` (the Monte Carlo of the D = 0.3 s case), ``settings``.
     """
     from .design import design_for_deadline
     from .montecarlo import run_montecarlo

@@ -162,6 +162,16 @@ def sign_c(x) -> np.ndarray:
 
     Returns +1, 0 or -1 for each entry; an exact zero maps to 0.
 
+    Parameters
+    ----------
+    x : float or array_like
+        Real input, any shape.
+
+    Returns
+    -------
+    ndarray
+        ``sign(x_i)`` for each entry, the shape of ``x``.
+
     References
     ----------
     Implements (2)-(3) of [1].
@@ -175,6 +185,18 @@ def sign_c(x) -> np.ndarray:
 
 def sig_c(x, a) -> np.ndarray:
     """Element-wise signed power ``sign_c(x_i) |x_i|^a`` (4).
+
+    Parameters
+    ----------
+    x : float or array_like
+        Real input, any shape.
+    a : float
+        Exponent, ``a >= 0`` (``a = 0`` is :func:`sign_c`).
+
+    Returns
+    -------
+    ndarray
+        ``sign(x_i) |x_i|^a``, the shape of ``x``.
 
     References
     ----------
@@ -203,6 +225,16 @@ def sign_n(x) -> np.ndarray:
     The norm is taken over the last axis; it is computed with scaling so the
     result is finite (and of unit norm) for every finite non-zero input.
 
+    Parameters
+    ----------
+    x : array_like
+        Real vector, or an array of vectors along the last axis.
+
+    Returns
+    -------
+    ndarray
+        ``x / ||x||`` (0 where ``x = 0``), the shape of ``x``.
+
     References
     ----------
     Implements (5) of [1] (Definition 3).
@@ -216,6 +248,18 @@ def sign_n(x) -> np.ndarray:
 
 def sig_n(x, a) -> np.ndarray:
     """Norm-normalised signed power (6): ``||x||^a sign_n(x)``.
+
+    Parameters
+    ----------
+    x : array_like
+        Real vector, or an array of vectors along the last axis.
+    a : float
+        Exponent, ``a >= 0``.
+
+    Returns
+    -------
+    ndarray
+        ``||x||^a x / ||x||`` (0 where ``x = 0``), the shape of ``x``.
 
     References
     ----------

@@ -37,7 +37,7 @@ _FORMAT_VERSION = 1
 
 
 @dataclass
-class SimulationResult:
+class SimulationResult:  # numpydoc ignore=PR01
     """A closed-loop run.
 
     Attributes

@@ -78,6 +78,8 @@ def controller_system(plant: AffinePlant, controller: Controller, observer, dt: 
         which a controller does not measure, so it is refused here.)
     dt : float
         The control period h (the system's ``dt``).
+    name : str, optional
+        The system's name in python-control (default "ftsc").
 
     Returns
     -------
@@ -156,6 +158,10 @@ def plant_system(plant: AffinePlant, dt: float | None = None, substeps: int = 1,
         None: a continuous system (``dt=0``) for python-control's own solvers.
         A period h: the explicit Euler map over h with ``substeps`` steps and u
         held, the integrator of ``ftsc.simulate(method='euler')``.
+    substeps : int, optional
+        Euler steps per period (default 1).
+    name : str, optional
+        The system's name (default "plant").
 
     Returns
     -------
@@ -205,6 +211,24 @@ def sampled(sys, dt: float, method: str = "rk4", substeps: int = 1, name: str | 
     The discrete system integrates ``sys``'s right-hand side over each period
     with its input held (``method`` 'euler' or 'rk4', ``substeps`` steps per
     period) and outputs ``sys``'s output at the sample.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        A continuous system.
+    dt : float
+        The sampling period.
+    method : {'euler', 'rk4'}, optional
+        Integrator over a substep (default 'rk4').
+    substeps : int, optional
+        Substeps per period (default 1).
+    name : str, optional
+        Name of the result (default ``<sys.name>_sampled``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Discrete, ``dt`` = the period, with ``sys``'s states, inputs and outputs.
     """
     ct = require_control()
     if not isinstance(sys, ct.NonlinearIOSystem) or not sys.isctime():
@@ -250,6 +274,27 @@ def closed_loop(plant_sys, controller_sys, name: str = "ftsc_loop", method: str 
     ``substeps`` per period, u held) because python-control connects systems of
     one timebase.  The loop has no external input; its outputs are the plant's
     ``x1, x2`` and the controller's ``u``; its state is ``[plant state, z0, z1]``.
+
+    Parameters
+    ----------
+    plant_sys : control.NonlinearIOSystem
+        The plant: inputs ``u[i]``, outputs including ``x1[i], x2[i]`` (e.g. :func:`plant_system`).
+    controller_sys : control.NonlinearIOSystem
+        The controller of :func:`controller_system`.
+    name : str, optional
+        Name of the loop (default "ftsc_loop").
+    method, substeps : str, int, optional
+        How a continuous plant is sampled (default RK4, 10 substeps).
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        The closed loop, no external input.
+
+    Raises
+    ------
+    InputValueError
+        Periods that differ, or a plant without the inputs and outputs named above.
     """
     ct = require_control()
     if plant_sys.isctime():
@@ -271,7 +316,21 @@ def closed_loop(plant_sys, controller_sys, name: str = "ftsc_loop", method: str 
 
 
 def initial_state(plant: AffinePlant, x1_0, x2_0, z0_0=None, z1_0=None) -> np.ndarray:
-    """The closed loop's initial state ``[x1, x2, z0, z1]`` with ftsc's defaults (z0 = x2, z1 = 0)."""
+    """The closed loop's initial state ``[x1, x2, z0, z1]`` with ftsc's defaults (z0 = x2, z1 = 0).
+
+    Parameters
+    ----------
+    plant : AffinePlant
+        Gives the dimension n.
+    x1_0, x2_0 : array_like, shape (n,)
+        Initial plant state.
+    z0_0, z1_0 : array_like, shape (n,), optional
+        Initial observer state (default x2_0 and 0).
+
+    Returns
+    -------
+    ndarray, shape (4 n,)
+    """
     if not isinstance(plant, AffinePlant):
         raise InputTypeError(f"plant must be an ftsc.AffinePlant, got {type(plant).__name__}")
     n = plant.n
