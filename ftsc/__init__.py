@@ -41,6 +41,7 @@ from .params import (
     table2,
 )
 from .plants import AffinePlant, SinusoidalDisturbance, linear_plant, table2_disturbance, table2_plant
+from .reference import Reference
 from .signs import sig_c, sig_n, sign_c, sign_n
 from .simulate import SimulationResult, simulate
 
@@ -114,6 +115,7 @@ __all__ = [
     "table2_disturbance",
     "simulate",
     "SimulationResult",
+    "Reference",
     "Status",
     "simulate_batch",
     "BatchResult",

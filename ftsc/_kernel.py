@@ -91,8 +91,9 @@ METHODS = {"euler": METHOD_EULER, "rk4": METHOD_RK4}
     IP_K_TV2,
     IP_K_SS,
     IP_ONLINE,
-) = range(14)
-IP_LEN = 14
+    IP_NREF,
+) = range(15)
+IP_LEN = 15
 FP_DT, FP_OBS_TOL = range(2)
 FP_LEN = 2
 DISCRETIZATIONS = ("explicit", "implicit")
@@ -336,12 +337,16 @@ def _loop_source(
     k_tv2 = ip[IP_K_TV2]
     k_ss = ip[IP_K_SS]
     online = ip[IP_ONLINE] != 0
+    nref = ip[IP_NREF]  # reference tracking: the table x_d, dx_d/dt, d2x_d/dt2 at t_k follows fp[FP_LEN:]
     dt = fp[FP_DT]
     obs_tol = fp[FP_OBS_TOL]
     hs = dt / msub
     x1 = Y[0]
     x2 = Y[1]
     z1 = Y[3]
+    ex1 = x1  # what the law and the settling metrics see: x1, x2, f0, or the errors e1, e2 and f0 - d2x_d/dt2
+    ex2 = x2
+    efv = fv
     gdiag = ic[IC_GDIAG] != 0
     energy = fc[FC_ENERGY]
     length = fc[FC_LENGTH]
@@ -388,11 +393,20 @@ def _loop_source(
             where = W_DIST
             break
         stage = 3
+        if nref > 0:  # e1 = x1 - x_d, e2 = x2 - dx_d/dt, and d2x_d/dt2 fed forward (Yt is free until PERIOD)
+            base = FP_LEN + (k if k < nref else nref - 1) * 3 * n
+            ex1 = Yt[0]
+            ex2 = Yt[1]
+            efv = Yt[2]
+            for i in range(n):
+                ex1[i] = x1[i] - fp[base + i]
+                ex2[i] = x2[i] - fp[base + n + i]
+                efv[i] = fv[i] - fp[base + 2 * n + i]
         try:
             if use_obs:
-                LAW(claw, x1, x2, z1, fv, cp, v, lw)
+                LAW(claw, ex1, ex2, z1, efv, cp, v, lw)
             else:
-                LAW(claw, x1, x2, d, fv, cp, v, lw)  # ideal estimate: the true Delta
+                LAW(claw, ex1, ex2, d, efv, cp, v, lw)  # ideal estimate: the true Delta
         except Exception:  # noqa: BLE001
             failed = True
         if failed:
@@ -415,7 +429,7 @@ def _loop_source(
         # ---- online metrics and saving
         ee = 0.0
         for i in range(n):
-            if abs(x1[i]) > tol[i]:
+            if abs(ex1[i]) > tol[i]:
                 last_above[i] = k
             e = z1[i] - d[i]
             ee += e * e
@@ -436,7 +450,7 @@ def _loop_source(
             if k >= k_ss:
                 xx = 0.0
                 for i in range(n):
-                    xx += x1[i] * x1[i]
+                    xx += ex1[i] * ex1[i]
                 if xx > xmax:
                     xmax = xx
         if j < nsave and k == save_k[j]:
@@ -970,9 +984,12 @@ class Kernel:
         *,
         discretization="explicit",
         substeps=1,
+        reference=None,
     ):
         self.plant = plant
         self.controller = controller
+        #: (N + 1, 3, n) table of x_d, dx_d/dt, d2x_d/dt2 at the control instants, or None (regulation)
+        self.reference = None if reference is None else np.ascontiguousarray(reference, float)
         fns = tuple(_canonical(f) for f in (plant.f0, plant.G0, plant.disturbance, controller.law))
         self.variant = _variant_for(fns, _label(plant, controller))
         self.codes = [int(table.get(fn, -1)) for fn, (_, table, _, _) in zip(fns, _SLOTS)]
@@ -1011,9 +1028,13 @@ class Kernel:
         ip[IP_K_TV2] = nsteps // 2  # chattering index over the second half
         ip[IP_K_SS] = int(math.ceil(0.9 * nsteps))  # steady-state accuracy over the last 10 %
         ip[IP_ONLINE] = bool(online)
-        fp = np.zeros(FP_LEN)
+        ref = self.reference
+        fp = np.zeros(FP_LEN + (0 if ref is None else ref.size))
         fp[FP_DT] = dt
         fp[FP_OBS_TOL] = obs_tol
+        if ref is not None:  # (N + 1, 3, n): x_d, dx_d/dt, d2x_d/dt2 at t_k = k dt
+            ip[IP_NREF] = ref.shape[0]
+            fp[FP_LEN:] = ref.ravel()
         return ip, fp
 
     def _constants(self, CP, dt):
@@ -1190,6 +1211,8 @@ class Kernel:
         p = self.plant
         if min(self.codes) < 0:
             return "the plant or the law is your own (the vectorized kernel has the built-in ones)"
+        if self.reference is not None:
+            return "it tracks a reference (the vectorized kernel regulates to the origin)"
         if lawc not in (0, 1):
             return "the law is not one of the paper's explicit laws (28), (44)"
         if self.implicit or self.method != METHOD_EULER or self.substeps != 1:

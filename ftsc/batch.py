@@ -23,7 +23,16 @@ from ._checks import FTSCWarning, InputValueError
 from ._kernel import DISCRETIZATIONS, METHODS, Kernel, Status, status_name
 from .controllers import Controller
 from .plants import AffinePlant
-from .simulate import SimulationResult, check_observer_for_plant, n_saved, online_metrics, resolve_loop, save_indices
+from .reference import check_reference
+from .simulate import (
+    SimulationResult,
+    check_observer_for_plant,
+    n_saved,
+    online_metrics,
+    reference_at,
+    resolve_loop,
+    save_indices,
+)
 
 __all__ = ["simulate_batch", "BatchResult"]
 
@@ -118,6 +127,7 @@ def simulate_batch(
     substeps: int = 1,
     chattering: bool = False,
     vectorized: bool | None = None,
+    reference=None,
 ) -> BatchResult:
     """Simulate B trajectories of one closed loop in parallel.
 
@@ -159,6 +169,9 @@ def simulate_batch(
         instead of libm's), so its numbers agree with the scalar loop's to rounding
         (settling times exactly in the tests, energies to 1e-12 relative), not bit
         for bit; kept trajectories always run on the scalar loop.
+    reference : Reference, optional
+        Track x_d(t) (shared by all trajectories; see :func:`ftsc.simulate`): the
+        settling times are those of e1 = x1 - x_d.  Runs on the scalar loop.
 
     Returns
     -------
@@ -218,7 +231,9 @@ def simulate_batch(
     msg = check_observer_for_plant(observer, plant)
     if msg:
         warnings.warn(msg, FTSCWarning, stacklevel=2)
-    kernel = Kernel(plant, controller, gains, method, discretization=discretization, substeps=substeps)
+    reference = check_reference(reference, n)
+    table = None if reference is None else reference.table(dt, N)
+    kernel = Kernel(plant, controller, gains, method, discretization=discretization, substeps=substeps, reference=table)
     Y0 = np.ascontiguousarray(np.stack([X1, X2, Z0, Z1], axis=1))
     raw = kernel.run_batch(
         Y0,
@@ -280,7 +295,9 @@ def simulate_batch(
                 "discretization": discretization,
                 "substeps": substeps,
                 "online": online_metrics(raw, k, T) if chattering else None,
+                "reference": None if reference is None else reference.name,
             },
+            x_ref=None if table is None else reference_at(table, o.T[m, :nsaved], dt),
         )
     nan = np.where(ok & bool(chattering), 1.0, np.nan)
     return BatchResult(

@@ -307,6 +307,27 @@ def _controller_arg(text):
     )
 
 
+def _reference_from(args, plant, x1_0=None):
+    """The --reference of a command, or None (regulation)."""
+    if getattr(args, "reference", None) is None:
+        return None
+    from .reference import Reference
+
+    return Reference.parse(args.reference, plant.n, x1_0=x1_0)
+
+
+def _add_reference_flag(p) -> None:
+    p.add_argument(
+        "--reference",
+        default=None,
+        metavar="REF",
+        help="track x_d(t) instead of regulating to 0: constant:X, step:X[@T0], p2p:X@DURATION (minimum-jerk "
+        "from x1(0), or from 0 in montecarlo), sine:AMPLITUDE@OMEGA (X, AMPLITUDE, OMEGA: comma-separated, one "
+        "number is repeated), or a FILE.csv (t, x_d columns [, v_d, a_d]) / FILE.npz (t, xd [, vd, ad]) that "
+        "covers the horizon (default: none, regulation)",
+    )
+
+
 def _cmd_simulate(args) -> int:
     import numpy as np
 
@@ -342,8 +363,10 @@ def _cmd_simulate(args) -> int:
         save_every=args.save_every,
         discretization=args.discretization,
         substeps=args.substeps,
+        reference=_reference_from(args, plant, args.x1),
     )
     summary = summarize(res, tol=args.tol)
+    summary["reference"] = res.meta.get("reference")
     if out_path is not None:
         res.meta["params"] = params.to_flat()
         summary["out"] = str(res.save(out_path))
@@ -351,6 +374,8 @@ def _cmd_simulate(args) -> int:
         print(json.dumps(summary))
     else:
         print(f"plant {plant.name!r}, controller {ctrl.name!r}: {res.message}")
+        if res.x_ref is not None:
+            print(f"tracking {res.meta['reference']}: settling times are those of e1 = x1 - x_d")
         f = _fmt_num
         if not res.success:
             print("settling times: n/a (the run stopped early; they are defined for a run that reaches T)")
@@ -513,6 +538,9 @@ def _print_montecarlo(s, plant, args, shown=5) -> None:
         f"{s['n']} trajectories, plant {plant.name!r}, {s['settings']['controller']} controller, "
         f"radius {args.radius:g}, dt {args.dt:g} s, T {args.T:g} s"
     )
+    ref = s["settings"].get("reference")
+    if ref:
+        print(f"tracking {ref['name']}: the radius bounds the initial errors, settling times are those of e1")
     if s["max_settling_time"] is None:
         print(f"settling time at tol {args.tol:g}: none of the trajectories settled by T")
     else:
@@ -593,6 +621,7 @@ def _cmd_montecarlo(args) -> int:
         discretization=args.discretization,
         substeps=args.substeps,
         kernel=args.kernel,
+        reference=_reference_from(args, plant),
     )
     if args.sweep:
         rows = mc.radius_sweep(plant, controller, params, args.sweep, args.n, out=args.out, **kw)
@@ -699,6 +728,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--save-every", type=_pos_int, default=1, dest="save_every", help="keep every N-th step (default: 1)"
     )
     ps.add_argument("--out", default=None, help="save the run to this .npz file (default: not saved)")
+    _add_reference_flag(ps)
     ps.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     _add_param_flags(ps)
     ps.set_defaults(func=_cmd_simulate)
@@ -850,6 +880,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="batch loop: the vectorized kernel whenever it can run the loop (auto), always (vector, "
         "else an error says why), or the scalar loop of simulate (default: auto)",
     )
+    _add_reference_flag(pm)
     pm.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
     pm.add_argument("--progress", action="store_true", help="show progress even with --json (default: off)")
     _add_param_flags(pm)

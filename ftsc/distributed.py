@@ -140,8 +140,8 @@ def _quiet_dask():
             lg.setLevel(lv)
 
 
-def map_chunks(scheduler: str, spec: dict, chunks, finished, plant, controller) -> None:
-    """Run ``run_chunk(spec, start, size, plant, controller, 1)`` for each ``(c, start, size)``.
+def map_chunks(scheduler: str, spec: dict, chunks, finished, plant, controller, reference=None) -> None:
+    """Run ``run_chunk(spec, start, size, plant, controller, 1, reference)`` for each ``(c, start, size)``.
 
     ``finished(c, data)`` is called as each chunk arrives (the caller checkpoints
     it).  Every client-side failure becomes a :class:`SchedulerError` that says how
@@ -178,6 +178,7 @@ def map_chunks(scheduler: str, spec: dict, chunks, finished, plant, controller) 
                     plant,
                     controller,
                     1,
+                    reference,
                     key=f"ftsc-chunk-{spec['seed']}-{c}-{start}",
                     pure=False,
                 )

@@ -52,6 +52,11 @@ def first_time_below(t, values, tol) -> float:
     return float("nan") if last == len(t) - 1 else float(t[last + 1])
 
 
+def _e1(result) -> np.ndarray:
+    """The position error a run's settling is measured on: x1 - x_d when it tracked a reference, else x1."""
+    return getattr(result, "e1", result.x1)
+
+
 def settling_times(t, x1, tol=1e-4) -> np.ndarray:
     """Per-component settling times of ``x1`` (shape (N, n)) at ``tol`` (scalar or (n,)).
 
@@ -80,7 +85,7 @@ def default_reference_time(result, tol=1e-4) -> float:
     At that instant every component is still away from zero and, for the
     synchronized controller, the state is on the sliding surface.
     """
-    st = settling_times(result.t, result.x1, tol)
+    st = settling_times(result.t, _e1(result), tol)
     st = st[np.isfinite(st)]
     return 0.5 * float(st.min()) if st.size else 0.0
 
@@ -112,11 +117,11 @@ def relative_settling_times(result, r=1e-3, t_ref=None) -> np.ndarray:
         t_ref = default_reference_time(result)
     k = int(np.searchsorted(result.t, t_ref))
     k = min(k, len(result.t) - 1)
-    ref = np.abs(result.x1[k])
+    ref = np.abs(_e1(result)[k])
     out = np.full(result.n, np.nan)
     for i in range(result.n):
         if ref[i] > 0:
-            out[i] = first_time_below(result.t, np.abs(result.x1[:, i]), r * ref[i])
+            out[i] = first_time_below(result.t, np.abs(_e1(result)[:, i]), r * ref[i])
     return out
 
 
@@ -215,7 +220,7 @@ def ratio_persistence_deviation(result, t_start, t_end) -> float:
     """
     ka = int(np.searchsorted(result.t, t_start))
     kb = int(np.searchsorted(result.t, t_end, side="right"))
-    X = result.x1[ka:kb]
+    X = _e1(result)[ka:kb]
     if X.shape[0] == 0:
         raise InputValueError(f"window [{t_start}, {t_end}] holds no saved sample")
     idx = [i for i in range(result.n) if X[0, i] != 0]
@@ -284,7 +289,7 @@ def summarize(result, tol=1e-4, rel=1e-3, observer_tol=1e-2) -> dict:
         Settling times (absolute and relative), spreads, energy, path-length ratio,
         observer settling time, chattering metrics, status.
     """
-    st = settling_times(result.t, result.x1, tol)
+    st = settling_times(result.t, _e1(result), tol)
     rst = relative_settling_times(result, rel)
     if not result.success:
         st = np.full(result.n, np.nan)
@@ -350,5 +355,5 @@ def chattering(result) -> dict:
     return {
         "chattering_index": float(du.sum() / T),
         "chattering_index_second_half": float(du[half].sum() / (0.5 * T)),
-        "steady_state_max_x1": float(np.linalg.norm(result.x1[tail], axis=1).max()),
+        "steady_state_max_x1": float(np.linalg.norm(_e1(result)[tail], axis=1).max()),
     }

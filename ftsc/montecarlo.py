@@ -298,13 +298,22 @@ SAMPLING_DEFAULTS = {"method": "euler", "discretization": "explicit", "substeps"
 KERNELS = {"auto": None, "vector": True, "scalar": False}
 
 
-def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Controller, threads=None) -> dict:
+def run_chunk(
+    spec: dict, start: int, m: int, plant: AffinePlant, controller: Controller, threads=None, reference=None
+) -> dict:
     """Simulate trajectories ``start .. start + m - 1`` of a run (top-level: runs on Dask workers too).
 
     ``threads``: threads of the batch simulator (default: every core; the Dask backend passes 1 per
     worker thread, so a worker with k threads runs k chunks at once without oversubscribing).
+    With a ``reference`` the sampled balls are those of the tracking errors: x1(0) = x_d(0) + e1(0),
+    x2(0) = dx_d/dt(0) + e2(0), z0(0) - x2(0) and z1(0) - Delta(0) as without one.
     """
     params = FTSCParams.from_flat(**spec["params"])
+    if reference is None:
+        xd0 = vd0 = np.zeros(plant.n)
+    else:
+        xd, vd, _ = reference.sample(0.0)
+        xd0, vd0 = xd[0], vd[0]
     X1, X2, Z0, Z1 = sample_initial_states(
         m,
         spec["radius"],
@@ -315,8 +324,10 @@ def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Co
         x2_radius=spec["x2_radius"],
         z0_radius=spec["z0_radius"],
         sigma=params.disturbance.sigma,
-        delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1, x2),
+        delta0=lambda x1, x2: plant.eval_disturbance(0.0, x1 + xd0, x2 + vd0),
     )
+    if reference is not None:  # errors sampled in the balls; the states they are errors of
+        X1, X2, Z0 = X1 + xd0, X2 + vd0, Z0 + vd0
     obs_tol = observer_tolerance(params.observer.k3, spec["dt"], n=plant.n)
     br = simulate_batch(
         plant,
@@ -332,6 +343,7 @@ def run_chunk(spec: dict, start: int, m: int, plant: AffinePlant, controller: Co
         observer_tol=obs_tol,
         threads=threads,
         vectorized=KERNELS[spec.get("kernel", "auto")],
+        reference=reference,
         **{k: spec.get(k, v) for k, v in SAMPLING_DEFAULTS.items()},
     )
     if np.any(br.status == Status.INTERRUPTED):
@@ -391,6 +403,7 @@ def run_montecarlo(
     discretization="explicit",
     substeps=1,
     kernel="auto",
+    reference=None,
 ) -> MonteCarloResult:
     """Certify a settling-time bound for ``plant`` and ``controller`` over ``n`` random initial states.
 
@@ -432,6 +445,12 @@ def run_montecarlo(
         vectorized=None)``) whenever it can and the scalar loop otherwise;
         'vector' requires it; 'scalar' is the loop of :func:`ftsc.simulate`.
         ``settings["kernel"]`` says which ran (and why not the vector kernel).
+    reference : Reference, optional
+        Certify tracking of x_d(t): the balls of radius R are those of the errors
+        e1(0) = x1(0) - x_d(0) and e2(0) = x2(0) - dx_d/dt(0), and the settling
+        times those of e1 (the bound T_c holds for the error system, whose drift
+        f0 - d2x_d/dt2 is known).  Recorded in the manifest (name and a digest of
+        the tabulated reference).
 
     Returns
     -------
@@ -507,9 +526,21 @@ def run_montecarlo(
         spec["kernel"] = kernel
     from ._kernel import Kernel
     from .observer import estimator_gains
+    from .reference import check_reference
 
+    reference = check_reference(reference, plant.n)
+    table = None
+    if reference is not None:  # the run is bound to this reference: its name and a digest of its table
+        table = reference.table(dt, int(round(T / dt)))
+        spec["reference"] = {"name": reference.name, "digest": _array_digest(table)}
     why_not = Kernel(
-        plant, controller, estimator_gains(params.observer), method, discretization=discretization, substeps=substeps
+        plant,
+        controller,
+        estimator_gains(params.observer),
+        method,
+        discretization=discretization,
+        substeps=substeps,
+        reference=table,
     ).vector_reason()
     if kernel == "vector" and why_not:
         raise InputValueError(f"kernel='vector', but the vectorized batch kernel cannot run this loop: {why_not}")
@@ -555,11 +586,13 @@ def run_montecarlo(
     try:
         if scheduler is None:
             for c in pending:
-                finished(c, run_chunk(spec, starts[c], sizes[c], plant, controller))
+                finished(c, run_chunk(spec, starts[c], sizes[c], plant, controller, None, reference))
         else:
             from .distributed import map_chunks
 
-            map_chunks(scheduler, spec, [(c, starts[c], sizes[c]) for c in pending], finished, plant, controller)
+            map_chunks(
+                scheduler, spec, [(c, starts[c], sizes[c]) for c in pending], finished, plant, controller, reference
+            )
     finally:
         if store is not None:
             store.close()

@@ -90,13 +90,16 @@ def plot_response(results, labels=None, *, tol=1e-4, t_max=None):
         for i in range(r.n):
             tag = f"{lab}: " if len(runs) > 1 else ""
             ax_x.plot(r.t[k], r.x1[k, i], color=_c(i), ls=ls, label=f"{tag}$x_{{1,{i + 1}}}$")
+            if r.x_ref is not None:
+                ax_x.plot(r.t[k], r.x_ref[k, i], color=_c(i), ls=":", lw=1, label=f"{tag}$x_{{d,{i + 1}}}$")
             arr = "not settled" if not np.isfinite(st[i]) else f"{st[i]:.3f} s"
+            sym = "e" if r.x_ref is not None else "x"
             ax_abs.semilogy(
                 r.t[k],
-                np.maximum(np.abs(r.x1[k, i]), 1e-16),
+                np.maximum(np.abs(r.e1[k, i]), 1e-16),
                 color=_c(i),
                 ls=ls,
-                label=f"{tag}$|x_{{1,{i + 1}}}|$ ({arr})",
+                label=f"{tag}$|{sym}_{{1,{i + 1}}}|$ ({arr})",
             )
             ax_u.plot(r.t[k], r.u[k, i], color=_c(i), ls=ls, label=f"{tag}$u_{{{i + 1}}}$")
         if r.meta.get("observer") is None and "observer" in r.meta:
@@ -115,8 +118,9 @@ def plot_response(results, labels=None, *, tol=1e-4, t_max=None):
             for ax in axes.flat:
                 ax.axvline(r.t_fail, color="tab:red", ls=ls, lw=0.8)
     ax_abs.axhline(tol, color="k", ls=":", lw=0.8, label=f"tol {tol:g}")
-    ax_x.set_ylabel("$x_1$")
-    ax_abs.set_ylabel("$|x_{1,i}|$ (legend: settling time)")
+    tracking = any(r.x_ref is not None for r in runs)
+    ax_x.set_ylabel("$x_1$" + (" (dotted: $x_d$)" if tracking else ""))
+    ax_abs.set_ylabel(("$|e_{1,i}| = |x_{1,i} - x_{d,i}|$" if tracking else "$|x_{1,i}|$") + " (legend: settling time)")
     ax_u.set_ylabel("held control $u$")
     ax_ob.set_ylabel(r"$\|z_1 - \Delta\|$ (observer error)")
     for ax in axes[1]:

@@ -19,6 +19,7 @@ import tempfile
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from .controllers import Controller
 from .observer import estimator_gains
 from .params import ObserverGains
 from .plants import AffinePlant
+from .reference import check_reference
 
 __all__ = ["simulate", "SimulationResult", "ResultFileError", "METHODS", "Status"]
 
@@ -55,6 +57,9 @@ class SimulationResult:  # numpydoc ignore=PR01
         ``delta`` are NaN where they were not computed).
     dt, method, save_every, controller : run settings
     meta : dict of JSON-able extras (parameters, plant name, ...)
+    x_ref : (N, n) the reference x_d at the saved times when the run tracked one
+        (:class:`ftsc.Reference`), else None; ``e1 = x1 - x_ref`` is then what
+        the settling metrics measure
     """
 
     t: np.ndarray
@@ -74,6 +79,12 @@ class SimulationResult:  # numpydoc ignore=PR01
     save_every: int
     controller: str
     meta: dict = field(default_factory=dict)
+    x_ref: np.ndarray | None = None
+
+    @property
+    def e1(self) -> np.ndarray:
+        """The position error x1 - x_d (x1 itself for regulation), what the settling metrics measure."""
+        return self.x1 if self.x_ref is None else self.x1 - self.x_ref
 
     @property
     def success(self) -> bool:
@@ -91,10 +102,20 @@ class SimulationResult:  # numpydoc ignore=PR01
 
     # ----------------------------------------------------------- metrics
     def settling_times(self, tol: float = 1e-4) -> np.ndarray:
-        """Per-component settling time of x1 at ``tol`` (see :func:`ftsc.metrics.settling_times`)."""
+        """Per-component settling time of the position error ``e1`` (x1 for regulation) at ``tol``.
+
+        Parameters
+        ----------
+        tol : float or array_like (n,), optional
+            Tolerance (default 1e-4; see :func:`ftsc.metrics.settling_times`).
+
+        Returns
+        -------
+        ndarray, shape (n,)
+        """
         from .metrics import settling_times
 
-        return settling_times(self.t, self.x1, tol)
+        return settling_times(self.t, self.e1, tol)
 
     # ----------------------------------------------------------- storage
     _ARRAYS = ("t", "x1", "x2", "z0", "z1", "u", "delta", "energy", "path_length")
@@ -117,7 +138,10 @@ class SimulationResult:  # numpydoc ignore=PR01
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         try:
             with os.fdopen(fd, "wb") as f:
-                np.savez_compressed(f, header=np.array(text), **{k: getattr(self, k) for k in self._ARRAYS})
+                arrays: dict[str, Any] = {"header": np.array(text), **{k: getattr(self, k) for k in self._ARRAYS}}
+                if self.x_ref is not None:
+                    arrays["x_ref"] = self.x_ref
+                np.savez_compressed(f, **arrays)
             os.replace(tmp, path)
         except BaseException:
             with contextlib.suppress(OSError):
@@ -224,7 +248,8 @@ def _load_result(cls, p: Path):
         raise bad(f"t has shape {tshape}")
     N = tshape[0]
     n = shapes["x1"][0][1] if len(shapes["x1"][0]) == 2 else -1
-    for k in cls._ARRAYS:
+    optional = ("x_ref",) if "x_ref" in shapes else ()
+    for k in cls._ARRAYS + optional:
         s, d = shapes[k]
         want = (N,) if k in ("t", "energy", "path_length") else (N, n)
         if s != want or d != np.float64 or n < 1:
@@ -232,7 +257,7 @@ def _load_result(cls, p: Path):
     try:
         with np.load(p, allow_pickle=False) as z:
             header = json.loads(str(z["header"]))
-            arrays = {k: z[k] for k in cls._ARRAYS}
+            arrays = {k: z[k] for k in cls._ARRAYS + optional}
     except (ValueError, OSError, EOFError, zipfile.BadZipFile) as e:
         raise bad(f"{type(e).__name__}: {e}") from None
     if not isinstance(header, dict):
@@ -318,6 +343,7 @@ def simulate(
     save_every: int = 1,
     discretization: str = "explicit",
     substeps: int = 1,
+    reference=None,
 ) -> SimulationResult:
     """Simulate the closed loop of plant (7), observer (13) and a controller.
 
@@ -355,6 +381,11 @@ def simulate(
     substeps : int
         Integration substeps of the plant (and of the explicit observer) per control
         period, with the control held: ``dt/substeps`` is the integration step.
+    reference : Reference, optional
+        Track x_d(t) (:class:`ftsc.Reference`): the law runs on e1 = x1 - x_d,
+        e2 = x2 - dx_d/dt with d2x_d/dt2 fed forward, and the settling metrics are
+        on e1 (``result.e1``; ``result.x_ref`` holds x_d).  None (default):
+        regulation to the origin.
 
     Returns
     -------
@@ -400,7 +431,9 @@ def simulate(
     msg = check_observer_for_plant(observer, plant)
     if msg:
         warnings.warn(msg, FTSCWarning, stacklevel=2)
-    kernel = Kernel(plant, controller, gains, method, discretization=discretization, substeps=substeps)
+    reference = check_reference(reference, n)
+    table = None if reference is None else reference.table(dt, N)
+    kernel = Kernel(plant, controller, gains, method, discretization=discretization, substeps=substeps, reference=table)
     y0 = np.stack([x1_0, x2_0, z0_0, z1_0])
     online = save_every > 1  # with every step saved, the chattering metrics come from the samples (exactly)
     raw = kernel.run(y0, dt=dt, nsteps=N, save_k=save_k, tol=np.full(n, np.inf), obs_tol=np.inf, online=online)
@@ -444,8 +477,16 @@ def simulate(
             "discretization": discretization,
             "substeps": substeps,
             "online": online_metrics(raw, 0, T) if online else None,
+            "reference": None if reference is None else reference.name,
         },
+        x_ref=None if table is None else reference_at(table, o.T[0, :nsaved], dt),
     )
+
+
+def reference_at(table, t, dt) -> np.ndarray:
+    """x_d at the saved times ``t`` (multiples of dt) from the loop's reference table."""
+    k = np.clip(np.rint(np.asarray(t) / dt).astype(np.int64), 0, table.shape[0] - 1)
+    return np.ascontiguousarray(table[k, 0])
 
 
 def online_metrics(raw, b, T) -> dict:

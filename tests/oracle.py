@@ -84,8 +84,11 @@ def elementwise_law(x1, x2, zhat, f0, eps=EPS):
     return v
 
 
-def run(law, x1, x2, z0=None, z1=None, *, dt, steps):
-    """Euler, zero-order hold, on the Table 2 plant; returns arrays of x1, x2, z0, z1, u per step (steps + 1)."""
+def run(law, x1, x2, z0=None, z1=None, *, dt, steps, ref=None):
+    """Euler, zero-order hold, on the Table 2 plant; returns arrays of x1, x2, z0, z1, u per step (steps + 1).
+
+    ``ref(t) -> (x_d, dx_d/dt, d2x_d/dt2)``: track it, the law on the errors with the acceleration fed forward.
+    """
     x1, x2 = np.array(x1, float), np.array(x2, float)
     z0 = x2.copy() if z0 is None else np.array(z0, float)
     z1 = np.zeros(3) if z1 is None else np.array(z1, float)
@@ -93,7 +96,11 @@ def run(law, x1, x2, z0=None, z1=None, *, dt, steps):
     for k in range(steps + 1):
         t = k * dt
         f0 = F0_GAIN * x1
-        u = -law(x1, x2, z1, f0) / G0_DIAG
+        if ref is None:
+            u = -law(x1, x2, z1, f0) / G0_DIAG
+        else:
+            xd, vd, ad = ref(t)
+            u = -law(x1 - xd, x2 - vd, z1, f0 - ad) / G0_DIAG
         for name, val in (("x1", x1), ("x2", x2), ("z0", z0), ("z1", z1), ("u", u)):
             out[name].append(val.copy())
         if k == steps:
