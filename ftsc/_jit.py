@@ -27,11 +27,11 @@ def _cache_dir() -> Path:
     """
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for p in sorted(here.glob("*.py")):
+    for p in sorted(here.rglob("*.py")):  # subpackages too (the built-in plants)
         src = p.read_bytes()
         if b"njit" not in src:  # a module with no compiled code cannot change a cached loop
             continue
-        h.update(p.name.encode())
+        h.update(p.relative_to(here).as_posix().encode())
         h.update(src)
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftsc"
     current = base / f"numba-{numba.__version__}-{h.hexdigest()[:16]}"

@@ -228,7 +228,30 @@ def _positive(text):
 
 
 #: built-in plants reachable by name from the command line
-BUILTIN_PLANTS = {"table2": "the plant of Table 2 (n = 3)"}
+BUILTIN_PLANTS = {
+    "table2": "the plant of Table 2 (n = 3)",
+    "arm": "planar two-link arm, ftsc.plants.arm (n = 2)",
+    "attitude": "rigid-body attitude in MRP, ftsc.plants.attitude (n = 3)",
+    "chain": "three masses with springs and dampers, ftsc.plants.chain (n = 3)",
+}
+
+
+def _builtin_plant(name):
+    if name == "arm":
+        from .plants.arm import two_link_arm
+
+        return two_link_arm()
+    if name == "attitude":
+        from .plants.attitude import rigid_body_attitude
+
+        return rigid_body_attitude()
+    if name == "chain":
+        from .plants.chain import mass_chain
+
+        return mass_chain()
+    from .plants import table2_plant
+
+    return table2_plant()
 
 
 def _load_object(text: str, flag: str):
@@ -271,11 +294,11 @@ def _load_object(text: str, flag: str):
 
 
 def _plant_from(args):
-    from .plants import AffinePlant, table2_plant
+    from .plants import AffinePlant
 
     name = getattr(args, "plant", "table2") or "table2"
     if name in BUILTIN_PLANTS:
-        return {"table2": table2_plant}[name]()
+        return _builtin_plant(name)
     if ":" not in name:
         raise UsageError(
             f"--plant: unknown plant {name!r}; built-in: {', '.join(BUILTIN_PLANTS)}; "
@@ -583,6 +606,34 @@ def _print_montecarlo(s, plant, args, shown=5) -> None:
         print(f"wrote {args.out}/montecarlo.json and {args.out}/montecarlo_hist.png")
 
 
+def _cmd_mujoco(args) -> int:
+    try:
+        from .interop.mujoco import arm_demo
+
+        res = arm_demo(
+            T=args.T, control_dt=args.control_dt, physics_dt=args.physics_dt, deadline=args.deadline, mjcf=args.mjcf
+        )
+    except ImportError as e:
+        raise UsageError(str(e)) from None
+    out = {
+        "T_c": res["T_c"],
+        "arrivals": res["arrivals"],
+        "physics": res["mujoco"].meta["physics"],
+        "status": {"mujoco": str(res["mujoco"].status), "ftsc": str(res["ftsc"].status)},
+    }
+    if args.json:
+        print(json.dumps(out))
+        return 0 if res["mujoco"].success else 3
+    for name, key in (("MuJoCo (true plant)", "mujoco"), ("ftsc (nominal model)", "ftsc")):
+        rel, ab = out["arrivals"][key]["relative"], out["arrivals"][key]["absolute"]
+        print(
+            f"{name}: {res[key].message}; joints arrive at {_fmt_num(rel[0], 3)} and {_fmt_num(rel[1], 3)} s "
+            f"(1e-3 of their size), at |q_i| <= 1e-3: {_fmt_num(ab[0], 3)} and {_fmt_num(ab[1], 3)} s"
+        )
+    print(f"T_c (37) of the designed gains = {_fmt_num(res['T_c'], 3)} s")
+    return 0 if res["mujoco"].success else 3
+
+
 def _cmd_montecarlo(args) -> int:
     from . import montecarlo as mc
 
@@ -885,6 +936,29 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--progress", action="store_true", help="show progress even with --json (default: off)")
     _add_param_flags(pm)
     pm.set_defaults(func=_cmd_montecarlo)
+
+    pj = sub.add_parser(
+        "mujoco", help="the two-link arm on MuJoCo's physics at a fixed control rate, beside ftsc's nominal model"
+    )
+    pj.add_argument("--mjcf", default=None, help="MuJoCo model (default: the packaged two-link arm)")
+    pj.add_argument("--T", type=_positive, default=6.0, help="horizon in s (default: 6)")
+    pj.add_argument(
+        "--control-dt",
+        dest="control_dt",
+        type=_positive,
+        default=1e-3,
+        help="control period in s, zero-order hold (default: 1e-3, 1 kHz)",
+    )
+    pj.add_argument(
+        "--physics-dt",
+        dest="physics_dt",
+        type=_positive,
+        default=1e-4,
+        help="MuJoCo's time step in s, dividing the control period (default: 1e-4)",
+    )
+    pj.add_argument("--deadline", type=_positive, default=5.0, help="T_c of the designed gains in s (default: 5)")
+    pj.add_argument("--json", action="store_true", help="print one JSON object (default: text)")
+    pj.set_defaults(func=_cmd_mujoco)
 
     return parser
 

@@ -15,7 +15,7 @@ TUTORIALS = sorted((ROOT / "docs" / "tutorials").glob("*.md"))
 def test_every_tutorial_is_in_the_table_of_contents():
     index = (ROOT / "docs" / "index.md").read_text()
     assert TUTORIALS and all(f"tutorials/{t.stem}" in index for t in TUTORIALS)
-    for page in ("theory", "errata", "api", "changelog"):
+    for page in ("theory", "plants", "errata", "api", "changelog"):
         assert page in index and (ROOT / "docs" / f"{page}.{'rst' if page == 'api' else 'md'}").exists()
 
 

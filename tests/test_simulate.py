@@ -140,17 +140,9 @@ def test_python_plant_runs_same_loop_as_compiled():
 
 
 def _example_arm():
-    import importlib.util
-    from pathlib import Path
+    from ftsc.plants.arm import two_link_arm
 
-    path = Path(__file__).resolve().parents[1] / "examples" / "own_plant_arm.py"
-    spec = importlib.util.spec_from_file_location("own_plant_arm", path)
-    mod = importlib.util.module_from_spec(spec)
-    import sys
-
-    sys.modules["own_plant_arm"] = mod
-    spec.loader.exec_module(mod)
-    return mod.arm_plant()
+    return two_link_arm()
 
 
 def test_user_nonlinear_compiled_plant_two_link_arm():

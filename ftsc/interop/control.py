@@ -34,8 +34,8 @@ import numpy as np
 from .. import _checks as C
 from .._checks import InputTypeError, InputValueError
 from ..controllers import Controller
-from ..observer import _observer_component, estimator_gains
 from ..plants import AffinePlant
+from .sampled import SampledController
 
 __all__ = ["controller_system", "plant_system", "sampled", "closed_loop", "initial_state", "require_control"]
 
@@ -97,44 +97,16 @@ def controller_system(plant: AffinePlant, controller: Controller, observer, dt: 
     """
     ct = require_control()
     _check_parts(plant, controller)
-    gains = estimator_gains(observer)
-    if gains is None:
-        raise InputValueError(
-            "observer: the python-control controller needs ObserverGains (an ideal estimate "
-            "reads the true disturbance, which the controller does not measure)"
-        )
-    dt = C.positive_number("dt", dt)
-    n = plant.n
-    k1, k2, k3, lam = (float(g) for g in gains)
-    law, cp = controller.law, controller.cp
-
-    def control_of(t, z, x):
-        x1, x2 = np.ascontiguousarray(x[:n], float), np.ascontiguousarray(x[n:], float)
-        z1 = np.ascontiguousarray(z[n:], float)
-        f0v = plant.eval_f0(x1, x2, t)
-        v = np.empty(n)
-        law(x1, x2, z1, f0v, cp, v)
-        G = plant.eval_G0(x1, x2, t)
-        d = np.diag(G)
-        if np.count_nonzero(G - np.diag(d)) == 0 and np.all(d != 0):
-            u = -v / d  # as ftsc's loop does for a diagonal G0
-        else:
-            u = -np.linalg.solve(G, v)
-        return u, f0v, G, x2
+    sc = SampledController(plant, controller, observer, dt)
+    n, dt = plant.n, sc.dt
 
     def update(t, z, x, params):
-        u, f0v, G, x2 = control_of(t, z, x)
-        known = f0v + G @ u
-        z0, z1 = z[:n], z[n:]
-        out = np.empty(2 * n)
-        for i in range(n):
-            d0, d1 = _observer_component(z0[i] - x2[i], z1[i], known[i], k1, k2, k3, lam)
-            out[i] = z0[i] + dt * d0
-            out[n + i] = z1[i] + dt * d1
-        return out
+        u, f0v, G = sc.control(t, x[:n], x[n:], z[n:])
+        z0n, z1n = sc.observer_step(z[:n], z[n:], x[n:], f0v + G @ u)
+        return np.concatenate([z0n, z1n])
 
     def output(t, z, x, params):
-        return control_of(t, z, x)[0]
+        return sc.control(t, x[:n], x[n:], z[n:])[0]
 
     return ct.nlsys(
         update,

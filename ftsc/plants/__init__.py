@@ -29,10 +29,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _checks as C
-from ._callcheck import _n_params, check_out_function
-from ._checks import InputTypeError, InputValueError
-from ._jit import is_compiled, njit_leaf
+from .. import _checks as C
+from .._callcheck import _n_params, check_out_function
+from .._checks import InputTypeError, InputValueError
+from .._jit import is_compiled, njit_leaf
 
 __all__ = [
     "AffinePlant",

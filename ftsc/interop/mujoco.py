@@ -1,0 +1,290 @@
+"""ftsc's digital controller on a MuJoCo model as the true plant (``pip install 'ftsc[mujoco]'``).
+
+The controller samples the joint positions and velocities every ``control_dt``
+(1 kHz by default), computes u with the same compiled law and observer step as
+:func:`ftsc.simulate` from the *nominal* model it knows (an ftsc plant: f0, G0),
+and holds u while MuJoCo advances its own physics with ``mj_step`` at a finer
+step.  Whatever MuJoCo's model has beyond the nominal one -- joint damping,
+rotor armature, the bodies' own inertia, a disturbance torque applied through
+``qfrc_applied`` -- is disturbance to the controller, which observer (13) must
+absorb: the effective Delta = q'' - f0 - G0 u the controller sees is recorded
+(averaged over each period) beside the observer's estimate z1.
+
+:data:`ARM_MJCF` is the two-link arm of :mod:`ftsc.plants.arm` as MJCF
+(``ftsc/interop/data/two_link_arm.xml``): the same masses and links, plus
+joint damping 0.05 N m s, armature 0.01 kg m^2 and a small inertia about each mass.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .. import _checks as C
+from .._checks import InputTypeError, InputValueError
+from .._kernel import Status
+from ..simulate import SimulationResult
+from .sampled import SampledController
+
+__all__ = ["ARM_MJCF", "INSTALL_HINT", "load_model", "simulate_mujoco", "require_mujoco", "arm_demo"]
+
+#: the packaged MJCF of the two-link arm
+ARM_MJCF = Path(__file__).resolve().parent / "data" / "two_link_arm.xml"
+INSTALL_HINT = "MuJoCo is not installed: pip install 'ftsc[mujoco]'"
+
+
+def require_mujoco():
+    """The ``mujoco`` module, or an ImportError that says how to install it."""
+    try:
+        import mujoco
+    except ImportError:
+        raise ImportError(INSTALL_HINT) from None
+    return mujoco
+
+
+def load_model(mjcf=None):
+    """A MuJoCo model from an MJCF file (default :data:`ARM_MJCF`), with a one-line error for a bad file.
+
+    Parameters
+    ----------
+    mjcf : str or path, optional
+        The MJCF file.
+
+    Returns
+    -------
+    mujoco.MjModel
+
+    Raises
+    ------
+    InputValueError
+        A missing file, a folder, or a file MuJoCo cannot parse (its message, first line).
+    """
+    mujoco = require_mujoco()
+    path = ARM_MJCF if mjcf is None else Path(mjcf)
+    if not isinstance(mjcf, (str, Path, type(None))):
+        raise InputTypeError(f"mjcf must be a file name, got {mjcf!r}")
+    if not path.is_file():
+        raise InputValueError(f"mjcf: no MJCF file {str(path)!r}")
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except Exception as e:  # noqa: BLE001 - MuJoCo's parse errors: one line naming the file
+        text = " ".join(ln.strip() for ln in str(e).strip().splitlines() if ln.strip())
+        first = text[:240] if text else type(e).__name__
+        raise InputValueError(f"mjcf: MuJoCo cannot load {path.name!r}: {first}") from None
+
+
+def simulate_mujoco(
+    plant,
+    controller,
+    observer,
+    q0,
+    dq0=None,
+    *,
+    T: float,
+    control_dt: float = 1e-3,
+    physics_dt: float | None = None,
+    mjcf=None,
+    torque=None,
+    z0_0=None,
+    z1_0=None,
+) -> SimulationResult:
+    """Run ftsc's observer-based controller at a fixed rate on a MuJoCo model, zero-order hold.
+
+    Parameters
+    ----------
+    plant : AffinePlant
+        The nominal model the controller uses (f0, G0), of the model's dimension
+        (``nv`` = number of actuators), e.g. :func:`ftsc.plants.arm.two_link_arm`.
+    controller : Controller
+        Any ftsc controller.
+    observer : ObserverGains
+        Gains of observer (13).
+    q0, dq0 : array_like (n,)
+        Initial joint positions and velocities (default velocities 0).
+    T : float
+        Horizon (s).
+    control_dt : float, optional
+        Control period h (default 1e-3 s: 1 kHz).
+    physics_dt : float, optional
+        MuJoCo's time step; ``control_dt`` must be a whole multiple of it (default:
+        the model's ``opt.timestep``).
+    mjcf : str or path, optional
+        The MuJoCo model (default :data:`ARM_MJCF`).
+    torque : callable, optional
+        ``torque(t) -> (n,)``: a disturbance torque applied through ``qfrc_applied``
+        at every physics step (default none).
+    z0_0, z1_0 : array_like (n,), optional
+        Observer initial state (default ``dq0`` and 0).
+
+    Returns
+    -------
+    SimulationResult
+        At the control instants: ``x1 = q``, ``x2 = q'``, the observer, the held u,
+        ``delta`` the effective disturbance over each period (NaN at the last
+        sample); ``meta["physics"]`` describes the MuJoCo run.  A state or control
+        that stops being finite ends the run with status ``diverged``, keeping the
+        samples before it.
+
+    Raises
+    ------
+    ImportError
+        MuJoCo is missing.
+    InputValueError
+        A bad MJCF, dimensions that do not match, periods that do not divide.
+    """
+    mujoco = require_mujoco()
+    model = load_model(mjcf)
+    data = mujoco.MjData(model)
+    sc = SampledController(plant, controller, observer, control_dt)
+    n = plant.n
+    if model.nv != n or model.nu != n:
+        raise InputValueError(
+            f"mjcf: the model has nv = {model.nv} and nu = {model.nu}; the plant {plant.name!r} has n = {n}"
+        )
+    h = sc.dt
+    T = C.positive_number("T", T)
+    hp = float(model.opt.timestep) if physics_dt is None else C.positive_number("physics_dt", physics_dt)
+    sub = int(round(h / hp))
+    if sub < 1 or abs(sub * hp - h) > 1e-9 * h:
+        raise InputValueError(f"control_dt = {h:g} s must be a whole multiple of physics_dt = {hp:g} s")
+    model.opt.timestep = hp
+    N = int(round(T / h))
+    if abs(N * h - T) > 1e-9 * T:
+        raise InputValueError(f"T = {T:g} s must be a multiple of control_dt = {h:g} s")
+    if torque is not None and not callable(torque):
+        raise InputTypeError(f"torque must be a function of t, got {torque!r}")
+    q = C.vector("q0", q0, n)
+    dq = np.zeros(n) if dq0 is None else C.vector("dq0", dq0, n)
+    z0 = dq.copy() if z0_0 is None else C.vector("z0_0", z0_0, n)
+    z1 = np.zeros(n) if z1_0 is None else C.vector("z1_0", z1_0, n)
+    data.qpos[:] = q
+    data.qvel[:] = dq
+    mujoco.mj_forward(model, data)
+    rows = {k: np.full((N + 1, n), np.nan) for k in ("x1", "x2", "z0", "z1", "u", "delta")}
+    energy = np.zeros(N + 1)
+    length = np.zeros(N + 1)
+    status, msg, k_end = Status.SUCCESS, f"reached T = {T:g} s in {N} control periods of {h:g} s", N
+    for k in range(N + 1):
+        t = k * h
+        x1, x2 = data.qpos.copy(), data.qvel.copy()
+        rows["x1"][k], rows["x2"][k], rows["z0"][k], rows["z1"][k] = x1, x2, z0, z1
+        u, f0v, G = sc.control(t, x1, x2, z1)
+        if not (np.all(np.isfinite(u)) and np.all(np.isfinite(x1)) and np.all(np.isfinite(x2))):
+            status, k_end = Status.DIVERGED, k
+            msg = f"diverged at t = {t:g} s: the state or the control is not finite"
+            break
+        rows["u"][k] = u
+        if k == N:
+            break
+        data.ctrl[:] = u
+        for m in range(sub):  # the physics, u held
+            if torque is not None:
+                data.qfrc_applied[:] = np.asarray(torque(t + m * hp), float)
+            mujoco.mj_step(model, data)
+        known = f0v + G @ u
+        rows["delta"][k] = (data.qvel - x2) / h - known  # the effective disturbance over the period
+        z0, z1 = sc.observer_step(z0, z1, x2, known)
+        energy[k + 1] = energy[k] + float(u @ u) * h
+        length[k + 1] = length[k] + float(np.linalg.norm(x2)) * h
+    K = k_end + 1
+    return SimulationResult(
+        t=np.arange(K) * h,
+        x1=rows["x1"][:K],
+        x2=rows["x2"][:K],
+        z0=rows["z0"][:K],
+        z1=rows["z1"][:K],
+        u=rows["u"][:K],
+        delta=rows["delta"][:K],
+        energy=energy[:K],
+        path_length=length[:K],
+        status=status,
+        message=msg,
+        t_fail=math.nan if status == Status.SUCCESS else k_end * h,
+        dt=h,
+        method="euler",
+        save_every=1,
+        controller=controller.name,
+        meta={
+            "plant": plant.name,
+            "n": n,
+            "T": T,
+            "physics": {
+                "engine": f"MuJoCo {mujoco.__version__}",
+                "mjcf": str(ARM_MJCF if mjcf is None else mjcf),
+                "physics_dt": hp,
+                "substeps": sub,
+                "integrator": int(model.opt.integrator),
+            },
+            "observer": {"k1": sc.gains[0], "k2": sc.gains[1], "k3": sc.gains[2], "lam": sc.gains[3]},
+            "controller_constants": controller.cp.tolist(),
+        },
+    )
+
+
+def arm_demo(
+    *,
+    T: float = 6.0,
+    control_dt: float = 1e-3,
+    physics_dt: float = 1e-4,
+    deadline: float = 5.0,
+    mjcf=None,
+    q0=(0.8, -0.5),
+) -> dict:
+    """The two-link arm on MuJoCo beside ftsc's simulation of the nominal model (the example, ``ftsc mujoco``).
+
+    Gains designed for ``T_c = deadline`` on the nominal arm (sigma 1.2 times its
+    ``max ||M^-1 tau_d(0)||``, its declared delta); MuJoCo's model with the arm's
+    disturbance torque applied; ftsc's run of the nominal model at the same control
+    rate (RK4, 10 substeps per period).
+
+    Parameters
+    ----------
+    T, control_dt, physics_dt : float, optional
+        Horizon, control period and MuJoCo's step (default 6 s, 1 kHz, 1e-4 s).
+    deadline : float, optional
+        T_c of the designed gains (default 5 s).
+    mjcf : str or path, optional
+        The MuJoCo model (default :data:`ARM_MJCF`).
+    q0 : array_like (2,), optional
+        Initial joint angles (rad).
+
+    Returns
+    -------
+    dict
+        ``mujoco`` and ``ftsc`` (the two SimulationResults), ``arrivals`` (per run: the
+        joints' arrivals at 1e-3 of their size and at ``|q_i| <= 1e-3``), ``T_c``.
+    """
+    from ..design import design_for_deadline
+    from ..metrics import relative_settling_times
+    from ..params import table2
+    from ..plants.arm import TORQUE, sigma_bound, two_link_arm
+    from ..simulate import simulate
+
+    plant = two_link_arm()
+    params = table2().replace(sigma=1.2 * sigma_bound(), delta=plant.delta_bound)
+    design = design_for_deadline(params, deadline, plant=plant)
+    ctrl = design.controller("sync")
+    q0 = C.vector("q0", q0, 2)
+
+    def torque(t):
+        return TORQUE[:2] * np.sin(TORQUE[2:4] * t + TORQUE[4:6])
+
+    mj = simulate_mujoco(
+        plant,
+        ctrl,
+        design.params.observer,
+        q0,
+        T=T,
+        control_dt=control_dt,
+        physics_dt=physics_dt,
+        mjcf=mjcf,
+        torque=torque,
+    )
+    own = simulate(plant, ctrl, design.params.observer, q0, np.zeros(2), T=T, dt=control_dt, method="rk4", substeps=10)
+    arrivals = {
+        name: {"relative": relative_settling_times(r, 1e-3).tolist(), "absolute": r.settling_times(1e-3).tolist()}
+        for name, r in (("mujoco", mj), ("ftsc", own))
+    }
+    return {"mujoco": mj, "ftsc": own, "arrivals": arrivals, "T_c": float(design.T_c)}

@@ -1,0 +1,178 @@
+"""A planar two-link arm (point masses at the link ends), written exactly as a plant of your own.
+
+    M(q) q'' + C(q, q') q' + g(q) = tau + tau_d(t)
+
+in the form (7): x1 = q, x2 = q', f0 = -M^-1 (C q' + g), G0 = M(q)^-1 and the
+disturbance Delta = M(q)^-1 tau_d(t), unknown to the controller (it depends on
+the state: ``arm_disturbance(x1, x2, t, p, out)``).  Angles from the x axis,
+gravity along -y.  The equations are checked against a SymPy derivation from
+the Lagrangian and for energy conservation (tests/test_plants.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from . import AffinePlant
+
+__all__ = [
+    "ARM",
+    "TORQUE",
+    "V_MAX",
+    "arm_f0",
+    "arm_G0",
+    "arm_disturbance",
+    "delta_bound",
+    "sigma_bound",
+    "two_link_arm",
+]
+
+#: m1, m2 [kg], l1, l2 [m], gravity [m/s^2]
+ARM = np.array([3.0, 2.0, 0.8, 0.6, 9.81])
+#: tau_d(t) = a sin(w t + phi) [N m] per joint: a1, a2, w1, w2, phi1, phi2
+TORQUE = np.array([0.5, 0.3, 0.5, 0.8, 0.0, 1.0])
+#: rad/s: the default delta holds while |q2'| stays below this
+V_MAX = 2.0
+
+
+@numba.njit(cache=True)
+def _mass(q2, p):
+    m1, m2, l1, l2 = p[0], p[1], p[2], p[3]
+    c2 = math.cos(q2)
+    M11 = (m1 + m2) * l1 * l1 + m2 * l2 * l2 + 2.0 * m2 * l1 * l2 * c2
+    M12 = m2 * l2 * l2 + m2 * l1 * l2 * c2
+    M22 = m2 * l2 * l2
+    return M11, M12, M22
+
+
+@numba.njit(cache=True)
+def arm_f0(x1, x2, t, p, out):
+    """f0 = -M(q)^-1 (C(q, q') q' + g(q)): the known drift."""
+    m1, m2, l1, l2, grav = p[0], p[1], p[2], p[3], p[4]
+    M11, M12, M22 = _mass(x1[1], p)
+    h = m2 * l1 * l2 * math.sin(x1[1])
+    b1 = (
+        -h * (2.0 * x2[0] * x2[1] + x2[1] * x2[1])
+        + (m1 + m2) * grav * l1 * math.cos(x1[0])
+        + m2 * grav * l2 * math.cos(x1[0] + x1[1])
+    )
+    b2 = h * x2[0] * x2[0] + m2 * grav * l2 * math.cos(x1[0] + x1[1])
+    det = M11 * M22 - M12 * M12
+    out[0] = -(M22 * b1 - M12 * b2) / det
+    out[1] = -(-M12 * b1 + M11 * b2) / det
+
+
+@numba.njit(cache=True)
+def arm_G0(x1, x2, t, p, out):
+    """G0 = M(q)^-1."""
+    M11, M12, M22 = _mass(x1[1], p)
+    det = M11 * M22 - M12 * M12
+    out[0, 0] = M22 / det
+    out[0, 1] = -M12 / det
+    out[1, 0] = -M12 / det
+    out[1, 1] = M11 / det
+
+
+@numba.njit(cache=True)
+def arm_disturbance(x1, x2, t, p, out):
+    """Delta = M(q)^-1 tau_d(t): a disturbance torque seen as an acceleration (p = ARM then TORQUE)."""
+    M11, M12, M22 = _mass(x1[1], p)
+    det = M11 * M22 - M12 * M12
+    d1 = p[5] * math.sin(p[7] * t + p[9])
+    d2 = p[6] * math.sin(p[8] * t + p[10])
+    out[0] = (M22 * d1 - M12 * d2) / det
+    out[1] = (-M12 * d1 + M11 * d2) / det
+
+
+def _Minv(q2, arm):
+    M = np.array(_mass(q2, arm)).take([0, 1, 1, 2]).reshape(2, 2)
+    return M, np.linalg.inv(M)
+
+
+def delta_bound(v_max: float = V_MAX, arm=ARM, torque=TORQUE, samples: int = 200) -> float:
+    """delta of Assumption 1: sup ||d/dt (M^-1 tau_d)|| over all q and ``|q2'| <= v_max``.
+
+    ``d/dt (M^-1 tau_d) = -M^-1 (dM/dq2 q2') M^-1 tau_d + M^-1 tau_d'``; M depends on
+    q2 only.  The supremum over time is bounded with ``|tau_d|`` and ``|tau_d'|`` at
+    their amplitudes.
+
+    Parameters
+    ----------
+    v_max : float, optional
+        Largest ``|q2'|`` (rad/s) the bound covers (default 2).
+    arm, torque : array_like, optional
+        The arm's and the disturbance's parameters (default :data:`ARM`, :data:`TORQUE`).
+    samples : int, optional
+        Grid of q2 over a turn (default 200).
+
+    Returns
+    -------
+    float
+    """
+    arm, torque = np.asarray(arm, float), np.asarray(torque, float)
+    m2, l1, l2 = arm[1], arm[2], arm[3]
+    a = torque[:2]
+    aw = torque[:2] * torque[2:4]
+    worst = 0.0
+    for q2 in np.linspace(-math.pi, math.pi, samples):
+        _, Minv = _Minv(q2, arm)
+        dM = -m2 * l1 * l2 * math.sin(q2) * np.array([[2.0, 1.0], [1.0, 0.0]])
+        A = Minv @ dM @ Minv
+        for s1 in (-1, 1):
+            for s2 in (-1, 1):
+                tau = a * [s1, s2]
+                dtau = aw * [s1, s2]
+                worst = max(worst, float(np.linalg.norm(A @ tau * v_max) + np.linalg.norm(Minv @ dtau)))
+    return worst
+
+
+def sigma_bound(arm=ARM, torque=TORQUE, samples: int = 400) -> float:
+    """max over q of ``||M(q)^-1 tau_d(0)||``: sigma of Assumption 1 when z1(0) = 0.
+
+    Parameters
+    ----------
+    arm, torque : array_like, optional
+        The arm's and the disturbance's parameters.
+    samples : int, optional
+        Grid of q2 over a turn (default 400).
+
+    Returns
+    -------
+    float
+    """
+    arm, torque = np.asarray(arm, float), np.asarray(torque, float)
+    tau0 = torque[:2] * np.sin(torque[4:6])
+    return max(float(np.linalg.norm(_Minv(q2, arm)[1] @ tau0)) for q2 in np.linspace(-math.pi, math.pi, samples))
+
+
+def two_link_arm(arm=ARM, torque=TORQUE, v_max: float = V_MAX) -> AffinePlant:
+    """The two-link arm as an :class:`ftsc.AffinePlant` (n = 2), with its declared delta.
+
+    Parameters
+    ----------
+    arm : array_like (5,), optional
+        m1, m2, l1, l2, gravity (default :data:`ARM`).
+    torque : array_like (6,), optional
+        Disturbance torque a1, a2, w1, w2, phi1, phi2 (default :data:`TORQUE`).
+    v_max : float, optional
+        The ``|q2'|`` up to which the declared delta holds (default 2 rad/s).
+
+    Returns
+    -------
+    AffinePlant
+    """
+    arm, torque = np.ascontiguousarray(arm, float), np.ascontiguousarray(torque, float)
+    return AffinePlant(
+        2,
+        arm_f0,
+        arm_G0,
+        arm_disturbance,
+        arm,
+        arm,
+        np.concatenate([arm, torque]),
+        delta_bound=delta_bound(v_max, arm, torque),
+        name="two-link arm",
+    )
