@@ -369,7 +369,9 @@ class Reference:
         """A tabulated reference from a file: ``.csv`` (columns t, x_d,1..n [, v_d, a_d]) or ``.npz``.
 
         A CSV file has a header line or none; its columns are t and n positions,
-        or t, n positions, n velocities and n accelerations.  An ``.npz`` file has
+        or t, n positions, n velocities and n accelerations -- the latter only with
+        a header that names the velocity columns (``vd...``, ``v_d...``, ``dx...`` or
+        ``vel...``), since 3n columns could also be 3n positions.  An ``.npz`` file has
         arrays ``t`` and ``xd`` (and optionally ``vd``, ``ad``).
 
         Parameters

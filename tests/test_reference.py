@@ -250,3 +250,17 @@ def test_api_bad_references():
     boom = Reference.from_functions(1, lambda t: 1 / 0, lambda t: 0.0, lambda t: 0.0, name="boom")
     with pytest.raises(InputValueError, match="reference 'boom' raised ZeroDivisionError"):
         boom.sample([0.0])
+
+
+def test_csv_with_named_derivative_columns(tmp_path):
+    t = np.linspace(0, 3, 31)
+    cols = [t, np.sin(t), np.cos(t), -np.sin(t)]
+    p = tmp_path / "d.csv"
+    np.savetxt(p, np.column_stack(cols), delimiter=",", header="t,xd,vd,ad", comments="")
+    ref = Reference.load(p)
+    assert ref.n == 1
+    x, v, a = ref.sample([1.0])
+    np.testing.assert_allclose([x[0, 0], v[0, 0], a[0, 0]], [np.sin(1), np.cos(1), -np.sin(1)], atol=2e-3)
+    q = tmp_path / "p.csv"          # the same columns without a header: three positions
+    np.savetxt(q, np.column_stack(cols), delimiter=",")
+    assert Reference.load(q).n == 3
