@@ -23,8 +23,8 @@ and the plant is the same ``f0``, ``G0`` and disturbance.
 ``control.input_output_response(closed_loop(...), T, 0, X0)`` on the paper's
 plant reproduces :func:`ftsc.simulate` at the same h to rounding
 (tests/test_interop_control.py; bit for bit in ``make bench``); it evaluates
-every step in Python and is 700-800 times slower than ftsc.simulate on the same
-problem (``make bench``: 0.49-0.65 s against 0.71-0.80 ms for 2 s at h = 1e-3).
+every step in Python and is 450-800 times slower than ftsc.simulate on the same
+problem (``make bench``: 0.33-0.65 s against 0.71-0.80 ms for 2 s at h = 1e-3).
 """
 
 from __future__ import annotations
