@@ -261,6 +261,6 @@ def test_csv_with_named_derivative_columns(tmp_path):
     assert ref.n == 1
     x, v, a = ref.sample([1.0])
     np.testing.assert_allclose([x[0, 0], v[0, 0], a[0, 0]], [np.sin(1), np.cos(1), -np.sin(1)], atol=2e-3)
-    q = tmp_path / "p.csv"          # the same columns without a header: three positions
+    q = tmp_path / "p.csv"  # the same columns without a header: three positions
     np.savetxt(q, np.column_stack(cols), delimiter=",")
     assert Reference.load(q).n == 3
