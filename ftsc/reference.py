@@ -21,6 +21,7 @@ file (a cubic spline through them gives the derivatives when the file has none).
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -401,13 +402,15 @@ class Reference:
             with open(p) as f:
                 first = f.readline()
             skip = 0 if _is_numeric_row(first) else 1
-            data = np.loadtxt(p, delimiter=",", skiprows=skip, ndmin=2)
+            with warnings.catch_warnings():  # an empty file: said below, in one line
+                warnings.simplefilter("ignore")
+                data = np.loadtxt(p, delimiter=",", skiprows=skip, ndmin=2)
         except InputValueError:
             raise
         except Exception as e:  # noqa: BLE001 - any unreadable file: one line
             raise InputValueError(f"reference file {p.name!r} could not be read: {type(e).__name__}: {e}") from None
         cols = data.shape[1] - 1
-        if cols < 1:
+        if data.shape[0] == 0 or cols < 1:
             raise InputValueError(f"reference file {p.name!r}: needs a column t and at least one column of x_d")
         if cols % 3 == 0 and cols >= 3 and _header_has_derivatives(first):
             n = cols // 3

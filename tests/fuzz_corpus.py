@@ -219,6 +219,57 @@ def cli_cases(tmp: Path) -> list[list[str]]:
         ["bounds", "--params"],
     ]
     cases += [[], ["nosuchcommand"], ["bounds", "--nosuchflag"], ["--version-x"], ["bounds", "--k1"]]
+    # reference tracking, the built-in plants, the batch kernel, MuJoCo (issues 11-12)
+    short_ref = tmp / "short_ref.csv"
+    short_ref.write_text("t,x1,x2,x3\n0,0,0,0\n1,1,1,1\n2,2,2,2\n3,3,3,3\n")
+    nan_ref = tmp / "nan_ref.csv"
+    nan_ref.write_text("t,x1,x2,x3\n0,0,0,0\n1,1,nan,1\n2,2,2,2\n3,3,3,3\n")
+    text_ref = tmp / "text_ref.csv"
+    text_ref.write_text("t,x1\na,b\nc,d\n")
+    bad_npz = tmp / "bad_ref.npz"
+    bad_npz.write_bytes(b"not a zip file")
+    refs = [
+        "",
+        "wobble:1",
+        "step",
+        "step:",
+        "step:1,2",
+        "step:a,b,c",
+        "step:1,2,3@x",
+        "p2p:1,2,3",
+        "p2p:1,2,3@0",
+        "p2p:1,2,3@-1",
+        "sine:1",
+        "sine:1@x",
+        "sine:1,2@1",
+        "constant:nan",
+        "constant:inf,0,0",
+        str(short_ref),
+        str(nan_ref),
+        str(text_ref),
+        str(bad_npz),
+        str(a_dir),
+        str(tmp / "no_such.csv"),
+        str(a_file),
+    ]
+    for base in (sim + ["--T", "6", "--dt", "1e-3"], mc + ["--T", "10", "--dt", "1e-3"]):
+        cases += [base + ["--reference", r] for r in refs]
+    cases += [mc + ["--kernel", v] for v in ("simd", "", "VECTOR")]
+    cases += [mc + ["--kernel", "vector", "--method", "rk4"], mc + ["--kernel", "vector", "--reference", "step:1"]]
+    cases += [
+        ["simulate", "--plant", p, "--x1", x]
+        for p, x in (("arm", "1,2,3"), ("attitude", "1,2"), ("chain", "1"), ("Arm", "1,2"), ("arm:", "1,2"))
+    ]
+    bad_xml = tmp / "bad.xml"
+    bad_xml.write_text("<mujoco><worldbody><body><joint type='nonsense'/></body></worldbody></mujoco>")
+    for flag, vals in (
+        ("--mjcf", [str(bad_xml), str(tmp / "no.xml"), str(a_dir), str(a_file), ""]),
+        ("--T", ["0", "-1", "abc", "1e-5"]),
+        ("--control-dt", ["0", "1.5e-4", "abc"]),
+        ("--physics-dt", ["0", "3e-4", "-1"]),
+        ("--deadline", ["0", "nan"]),
+    ):
+        cases += [["mujoco", flag, v] for v in vals]
     return cases
 
 
@@ -544,8 +595,53 @@ def api_cases():
         "plot_response list of ints": lambda: ftsc.plots.plot_response([1, 2]),
         "SimulationResult.load missing": lambda: ftsc.SimulationResult.load("/nonexistent/x.npz"),
         "SimulationResult.save to folder": lambda: _saved_result().save("/proc"),
+        "simulate reference list": lambda: ftsc.simulate(plant, sync, P.observer, x1, x2, **ok, reference=[1, 2, 3]),
+        "simulate reference n": lambda: ftsc.simulate(
+            plant, sync, P.observer, x1, x2, **ok, reference=ftsc.Reference.constant([1, 2])
+        ),
+        "simulate_batch reference str": lambda: simulate_batch(
+            plant, sync, P.observer, [x1], [x2], **ok, reference="s"
+        ),
+        "run_montecarlo reference n": lambda: run_montecarlo(
+            plant, "sync", P, 2, 1.0, T=10.0, dt=1e-3, progress=None, reference=ftsc.Reference.constant([0.0])
+        ),
+        "run_montecarlo kernel": lambda: run_montecarlo(
+            plant, "sync", P, 2, 1.0, T=10.0, dt=1e-3, progress=None, kernel="gpu"
+        ),
+        "simulate_batch vectorized str": lambda: simulate_batch(
+            plant, sync, P.observer, [x1], [x2], **ok, vectorized="yes"
+        ),
+        "Reference.step nan": lambda: ftsc.Reference.step([np.nan, 0, 0]),
+        "Reference.point_to_point duration 0": lambda: ftsc.Reference.point_to_point([0], [1], 0.0),
+        "Reference.point_to_point lengths": lambda: ftsc.Reference.point_to_point([0, 0], [1], 1.0),
+        "Reference.sine lengths": lambda: ftsc.Reference.sine([1, 2], [1]),
+        "Reference.from_samples 3": lambda: ftsc.Reference.from_samples([0, 1, 2], [0, 1, 2]),
+        "Reference.from_samples decreasing": lambda: ftsc.Reference.from_samples([0, 2, 1, 3], [0, 1, 2, 3]),
+        "Reference.from_samples complex": lambda: ftsc.Reference.from_samples([0, 1, 2, 3], [0, 1j, 2, 3]),
+        "Reference.from_samples strings": lambda: ftsc.Reference.from_samples([0, 1, 2, 3], ["a", "b", "c", "d"]),
+        "Reference.from_functions not callable": lambda: ftsc.Reference.from_functions(1, 3, 4, 5),
+        "Reference.load missing": lambda: ftsc.Reference.load("/nonexistent/r.csv"),
+        "Reference.parse unknown": lambda: ftsc.Reference.parse("wobble:1", 3),
+        "Reference.sample beyond": lambda: ftsc.Reference.from_samples([0, 1, 2, 3], [0, 1, 2, 3]).sample([5.0]),
     }.items():
         add(name, fn)
+    try:
+        from ftsc.interop.mujoco import load_model, simulate_mujoco
+        from ftsc.plants.arm import two_link_arm
+
+        arm = two_link_arm()
+        add("mujoco load_model missing", lambda: load_model("/nonexistent/arm.xml"))
+        add("mujoco load_model folder", lambda: load_model(tempfile.gettempdir()))
+        add("mujoco load_model int", lambda: load_model(3))
+        add("mujoco plant dimension", lambda: simulate_mujoco(plant, sync, P.observer, x1, T=0.01))
+        add(
+            "mujoco physics_dt",
+            lambda: simulate_mujoco(arm, sync, P.observer, [0, 0], T=0.01, control_dt=1e-3, physics_dt=3e-4),
+        )
+        add("mujoco ideal estimate", lambda: simulate_mujoco(arm, sync, ftsc.IdealEstimate(), [0, 0], T=0.01))
+        add("mujoco torque", lambda: simulate_mujoco(arm, sync, P.observer, [0, 0], T=0.01, torque=3.0))
+    except ImportError:  # the [mujoco] extra is not installed: its cases do not apply
+        pass
     return cases
 
 

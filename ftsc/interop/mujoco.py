@@ -62,9 +62,9 @@ def load_model(mjcf=None):
         A missing file, a folder, or a file MuJoCo cannot parse (its message, first line).
     """
     mujoco = require_mujoco()
-    path = ARM_MJCF if mjcf is None else Path(mjcf)
     if not isinstance(mjcf, (str, Path, type(None))):
         raise InputTypeError(f"mjcf must be a file name, got {mjcf!r}")
+    path = ARM_MJCF if mjcf is None else Path(mjcf)
     if not path.is_file():
         raise InputValueError(f"mjcf: no MJCF file {str(path)!r}")
     try:
