@@ -15,6 +15,16 @@ __all__ = ["njit", "njit_leaf", "prange", "is_compiled"]
 prange = numba.prange
 
 
+def _compiled_sources(here: Path) -> list[tuple[str, bytes]]:
+    """(path relative to ``here``, source) of every module under ``here`` with compiled code, subpackages included."""
+    out = []
+    for p in sorted(here.rglob("*.py")):
+        src = p.read_bytes()
+        if b"njit" in src:  # a module with no compiled code cannot change a cached loop
+            out.append((p.relative_to(here).as_posix(), src))
+    return out
+
+
 def _cache_dir() -> Path:
     """A Numba cache folder keyed by the hash of ftsc's source files.
 
@@ -27,11 +37,8 @@ def _cache_dir() -> Path:
     """
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for p in sorted(here.rglob("*.py")):  # subpackages too (the built-in plants)
-        src = p.read_bytes()
-        if b"njit" not in src:  # a module with no compiled code cannot change a cached loop
-            continue
-        h.update(p.relative_to(here).as_posix().encode())
+    for name, src in _compiled_sources(here):
+        h.update(name.encode())
         h.update(src)
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftsc"
     current = base / f"numba-{numba.__version__}-{h.hexdigest()[:16]}"

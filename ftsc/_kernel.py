@@ -970,6 +970,11 @@ class Kernel:
     method : {'euler', 'rk4'}
     notify : stream or None
         Where the one-line compile notice goes (default ``sys.stderr``).
+    discretization, substeps
+        As for :func:`ftsc.simulate`.
+    reference : (N + 1, 3, n) array, optional
+        x_d, dx_d/dt, d2x_d/dt2 at the control instants (``ftsc.Reference.table``):
+        the law then runs on the tracking errors; None regulates to the origin.
     """
 
     segment_seconds = 0.25  # wall time per segment: Ctrl-C is answered within about this

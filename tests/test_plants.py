@@ -237,3 +237,26 @@ def test_cli_builtin_plants(name, n, capsys):
     import json
 
     assert json.loads(capsys.readouterr().out)["status"] == "success"
+
+
+def test_numba_cache_key_covers_the_plants_subpackage():
+    """An edit to a built-in plant must start a new compiled cache (Numba tracks only the defining file)."""
+    from pathlib import Path
+
+    from ftsc._jit import _compiled_sources
+
+    names = [n for n, _ in _compiled_sources(Path(ftsc.__file__).resolve().parent)]
+    assert {"plants/__init__.py", "plants/arm.py", "plants/attitude.py", "_kernel.py", "_simd.py"} <= set(names)
+    assert "plants/chain.py" not in names  # no compiled code there: it cannot change a cached loop
+
+
+def test_chain_with_another_disturbance():
+    ch = mass_chain()
+    quiet = ch.with_disturbance(ftsc.SinusoidalDisturbance(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)))
+    x1, x2 = np.array([0.1, -0.2, 0.3]), np.array([0.0, 0.5, 0.0])
+    np.testing.assert_array_equal(quiet.eval_f0(x1, x2), ch.eval_f0(x1, x2))
+    assert np.all(quiet.eval_disturbance(1.0) == 0) and quiet.delta_bound == 0.0
+    d = ftsc.SinusoidalDisturbance([1.0, 0, 0], [0, 2.0, 0], [0, 1.0, 0], [0, 0.5, 0])
+    assert d.initial_norm() == pytest.approx(np.hypot(1.0, 2.0 * np.sin(0.5)))
+    with pytest.raises(ftsc.InputValueError, match="disturbance has 2 components, plant has n = 3"):
+        ch.with_disturbance(ftsc.SinusoidalDisturbance([0, 0], [0, 0], [0, 0], [0, 0]))

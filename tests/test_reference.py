@@ -264,3 +264,37 @@ def test_csv_with_named_derivative_columns(tmp_path):
     q = tmp_path / "p.csv"  # the same columns without a header: three positions
     np.savetxt(q, np.column_stack(cols), delimiter=",")
     assert Reference.load(q).n == 3
+
+
+def test_tracking_with_the_implicit_laws_settles_the_error():
+    ref = Reference.sine([1, 0.5, 2], [0.7, 1.3, 0.4])
+    for kind in ("sync", "elementwise"):
+        r = simulate(
+            PLANT,
+            table2_controller(kind, P),
+            P.observer,
+            [4, -3, 2],
+            [0, 0, 0],
+            T=8.0,
+            dt=1e-3,
+            reference=ref,
+            discretization="implicit",
+        )
+        assert r.success and np.all(r.settling_times(1e-4) < P.controller_bound().T_c)
+
+
+def test_tracking_in_the_interpreted_loop_matches_the_compiled_one():
+    """A plain-Python plant runs the same loop source: the reference path agrees with the built-in plant."""
+    ref = Reference.point_to_point([0, 0, 0], [1, -1, 2], 0.5)
+    py = ftsc.AffinePlant.from_functions(
+        3,
+        lambda x1, x2, t: 5.0 * x1,
+        lambda x1, x2, t: 2.0 * np.eye(3),
+        lambda t: PLANT.eval_disturbance(t),
+        name="table 2 in python",
+    )
+    ctrl = table2_controller("sync", P)
+    a = simulate(py, ctrl, P.observer, X1, X2, T=0.6, dt=1e-3, reference=ref)
+    b = simulate(PLANT, ctrl, P.observer, X1, X2, T=0.6, dt=1e-3, reference=ref)
+    np.testing.assert_allclose(a.x1, b.x1, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.u, b.u, rtol=1e-12, atol=1e-9)

@@ -55,13 +55,6 @@ def _names(prefix, n):
     return [f"{prefix}[{i}]" for i in range(n)]
 
 
-def _check_parts(plant, controller):
-    if not isinstance(plant, AffinePlant):
-        raise InputTypeError(f"plant must be an ftsc.AffinePlant, got {type(plant).__name__}")
-    if not isinstance(controller, Controller):
-        raise InputTypeError(f"controller must be an ftsc.Controller, got {type(controller).__name__}")
-
-
 def controller_system(plant: AffinePlant, controller: Controller, observer, dt: float, name: str = "ftsc"):
     """The observer-based controller as a discrete-time python-control system with period ``dt``.
 
@@ -96,7 +89,6 @@ def controller_system(plant: AffinePlant, controller: Controller, observer, dt: 
         A wrong part, an ideal estimate, or a non-positive ``dt``.
     """
     ct = require_control()
-    _check_parts(plant, controller)
     sc = SampledController(plant, controller, observer, dt)
     n, dt = plant.n, sc.dt
 

@@ -156,6 +156,7 @@ class SinusoidalDisturbance:
         return float(np.linalg.norm(self.amplitude * self.omega))
 
     def initial_norm(self) -> float:
+        """``||Delta(0)||``: sigma of Assumption 1 when the observer starts from z1(0) = 0."""
         return float(np.linalg.norm(self(0.0)))
 
 
@@ -364,6 +365,17 @@ class AffinePlant:
             )
 
     def with_disturbance(self, disturbance: SinusoidalDisturbance) -> AffinePlant:
+        """The same f0 and G0 with another sinusoidal disturbance (its delta declared).
+
+        Parameters
+        ----------
+        disturbance : SinusoidalDisturbance
+            Of the plant's dimension.
+
+        Returns
+        -------
+        AffinePlant
+        """
         if not isinstance(disturbance, SinusoidalDisturbance):
             raise InputTypeError(f"disturbance must be a SinusoidalDisturbance, got {type(disturbance).__name__}")
         if disturbance.n != self.n:

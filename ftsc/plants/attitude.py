@@ -47,6 +47,7 @@ TORQUE = np.array([0.02, 0.015, 0.01, 0.3, 0.5, 0.7, 0.0, 1.0, 2.0])
 
 @numba.njit(cache=True)
 def _B(s, out):
+    """B(sigma) into ``out`` (3, 3); returns sigma^T sigma."""
     ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2]
     a = 1.0 - ss
     out[0, 0] = a + 2.0 * s[0] * s[0]
@@ -63,7 +64,7 @@ def _B(s, out):
 
 @numba.njit(cache=True)
 def _omega(s, ds, Bm, w):
-    """omega = 4 B^T sigma' / (1 + sigma^T sigma)^2."""
+    """omega = 4 B^T sigma' / (1 + sigma^T sigma)^2 into ``w``, B(sigma) into ``Bm``."""
     ss = _B(s, Bm)
     c = 4.0 / ((1.0 + ss) * (1.0 + ss))
     for i in range(3):
@@ -72,28 +73,32 @@ def _omega(s, ds, Bm, w):
 
 @numba.njit(cache=True)
 def attitude_f0(x1, x2, t, p, out):
-    """f0 = (B'(sigma, sigma') omega - B J^-1 (omega x J omega)) / 4."""
-    Bm = np.empty((3, 3))
-    w = np.empty(3)
-    _omega(x1, x2, Bm, w)
+    """f0 = (B'(sigma, sigma') omega - B J^-1 (omega x J omega)) / 4, in scalars (no allocation per call)."""
+    s0, s1, s2 = x1[0], x1[1], x1[2]
+    d0, d1, d2 = x2[0], x2[1], x2[2]
+    ss = s0 * s0 + s1 * s1 + s2 * s2
+    a = 1.0 - ss
+    B00, B01, B02 = a + 2.0 * s0 * s0, 2.0 * (s0 * s1 - s2), 2.0 * (s0 * s2 + s1)
+    B10, B11, B12 = 2.0 * (s1 * s0 + s2), a + 2.0 * s1 * s1, 2.0 * (s1 * s2 - s0)
+    B20, B21, B22 = 2.0 * (s2 * s0 - s1), 2.0 * (s2 * s1 + s0), a + 2.0 * s2 * s2
+    c = 4.0 / ((1.0 + ss) * (1.0 + ss))
+    w0 = c * (B00 * d0 + B10 * d1 + B20 * d2)  # omega = 4 B^T sigma' / (1 + sigma^T sigma)^2
+    w1 = c * (B01 * d0 + B11 * d1 + B21 * d2)
+    w2 = c * (B02 * d0 + B12 * d1 + B22 * d2)
     J0, J1, J2 = p[0], p[1], p[2]
-    # Euler's gyroscopic term J^-1 (omega x J omega)
-    g0 = (w[1] * J2 * w[2] - w[2] * J1 * w[1]) / J0
-    g1 = (w[2] * J0 * w[0] - w[0] * J2 * w[2]) / J1
-    g2 = (w[0] * J1 * w[1] - w[1] * J0 * w[0]) / J2
-    sd = x1[0] * x2[0] + x1[1] * x2[1] + x1[2] * x2[2]
-    for i in range(3):
-        # B' omega = -2 (sigma . sigma') omega + 2 sigma' x omega + 2 (sigma' sigma^T + sigma sigma'^T) omega
-        sw = x1[0] * w[0] + x1[1] * w[1] + x1[2] * w[2]
-        dw = x2[0] * w[0] + x2[1] * w[1] + x2[2] * w[2]
-        if i == 0:
-            cr = x2[1] * w[2] - x2[2] * w[1]
-        elif i == 1:
-            cr = x2[2] * w[0] - x2[0] * w[2]
-        else:
-            cr = x2[0] * w[1] - x2[1] * w[0]
-        bdw = -2.0 * sd * w[i] + 2.0 * cr + 2.0 * (x2[i] * sw + x1[i] * dw)
-        out[i] = 0.25 * (bdw - (Bm[i, 0] * g0 + Bm[i, 1] * g1 + Bm[i, 2] * g2))
+    g0 = (w1 * J2 * w2 - w2 * J1 * w1) / J0  # J^-1 (omega x J omega), Euler's gyroscopic term
+    g1 = (w2 * J0 * w0 - w0 * J2 * w2) / J1
+    g2 = (w0 * J1 * w1 - w1 * J0 * w0) / J2
+    sd = s0 * d0 + s1 * d1 + s2 * d2
+    sw = s0 * w0 + s1 * w1 + s2 * w2
+    dw = d0 * w0 + d1 * w1 + d2 * w2
+    # B' omega = -2 (sigma . sigma') omega + 2 sigma' x omega + 2 (sigma' sigma^T + sigma sigma'^T) omega
+    b0 = -2.0 * sd * w0 + 2.0 * (d1 * w2 - d2 * w1) + 2.0 * (d0 * sw + s0 * dw)
+    b1 = -2.0 * sd * w1 + 2.0 * (d2 * w0 - d0 * w2) + 2.0 * (d1 * sw + s1 * dw)
+    b2 = -2.0 * sd * w2 + 2.0 * (d0 * w1 - d1 * w0) + 2.0 * (d2 * sw + s2 * dw)
+    out[0] = 0.25 * (b0 - (B00 * g0 + B01 * g1 + B02 * g2))
+    out[1] = 0.25 * (b1 - (B10 * g0 + B11 * g1 + B12 * g2))
+    out[2] = 0.25 * (b2 - (B20 * g0 + B21 * g1 + B22 * g2))
 
 
 @numba.njit(cache=True)
@@ -108,13 +113,14 @@ def attitude_G0(x1, x2, t, p, out):
 @numba.njit(cache=True)
 def attitude_disturbance(x1, x2, t, p, out):
     """Delta = B(sigma) J^-1 tau_d(t) / 4 (p = J then a, w, phi)."""
-    Bm = np.empty((3, 3))
-    _B(x1, Bm)
-    for i in range(3):
-        acc = 0.0
-        for j in range(3):
-            acc += Bm[i, j] * p[3 + j] * math.sin(p[6 + j] * t + p[9 + j]) / p[j]
-        out[i] = 0.25 * acc
+    s0, s1, s2 = x1[0], x1[1], x1[2]
+    a = 1.0 - (s0 * s0 + s1 * s1 + s2 * s2)
+    q0 = p[3] * math.sin(p[6] * t + p[9]) / p[0]  # J^-1 tau_d
+    q1 = p[4] * math.sin(p[7] * t + p[10]) / p[1]
+    q2 = p[5] * math.sin(p[8] * t + p[11]) / p[2]
+    out[0] = 0.25 * ((a + 2.0 * s0 * s0) * q0 + 2.0 * (s0 * s1 - s2) * q1 + 2.0 * (s0 * s2 + s1) * q2)
+    out[1] = 0.25 * (2.0 * (s1 * s0 + s2) * q0 + (a + 2.0 * s1 * s1) * q1 + 2.0 * (s1 * s2 - s0) * q2)
+    out[2] = 0.25 * (2.0 * (s2 * s0 - s1) * q0 + 2.0 * (s2 * s1 + s0) * q1 + (a + 2.0 * s2 * s2) * q2)
 
 
 def omega_of(sigma, dsigma) -> np.ndarray:
